@@ -1,0 +1,275 @@
+"""The arm and hand: joint names and groups, Table 1's lengths and ranges, planar kinematics.
+
+Postures are arrays of the nine joint angles in radians in the order of the article's Table 1
+(:data:`JOINT_NAMES`), which is also the order of the model's actuators.  MuJoCo orders the
+joints in ``qpos`` by the body tree instead; :attr:`Arm.qpos_adr` maps between the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.paths import model_path
+
+#: The nine joints in the order of the article's Table 1.
+JOINT_NAMES: tuple[str, ...] = (
+    "shoulder",
+    "elbow",
+    "wrist",
+    "thumb_base",
+    "index_mcp",
+    "index_proximal",
+    "index_distal",
+    "thumb_proximal",
+    "thumb_distal",
+)
+
+#: Table 1: length of each joint's distal segment [m].
+SEGMENT_LENGTHS: dict[str, float] = {
+    "shoulder": 0.30,
+    "elbow": 0.25,
+    "wrist": 0.10,
+    "thumb_base": 0.09,
+    "index_mcp": 0.04,
+    "index_proximal": 0.04,
+    "index_distal": 0.04,
+    "thumb_proximal": 0.06,
+    "thumb_distal": 0.04,
+}
+
+#: Table 1: joint ranges [deg].
+JOINT_RANGES_DEG: dict[str, tuple[float, float]] = {
+    "shoulder": (-60.0, 110.0),
+    "elbow": (0.0, 160.0),
+    "wrist": (-60.0, 60.0),
+    "thumb_base": (15.0, 50.0),
+    "index_mcp": (0.0, 35.0),
+    "index_proximal": (0.0, 40.0),
+    "index_distal": (0.0, 45.0),
+    "thumb_proximal": (-40.0, 0.0),
+    "thumb_distal": (-45.0, 0.0),
+}
+
+#: Indices into a posture: the proximal joints (constraints 4-6) and the digits (1-3).
+ARM_JOINTS: tuple[int, ...] = (0, 1, 2)
+FINGER_JOINTS: tuple[int, ...] = (3, 4, 5, 6, 7, 8)
+INDEX_CHAIN: tuple[int, ...] = (4, 5, 6)
+THUMB_CHAIN: tuple[int, ...] = (3, 7, 8)
+
+#: Site names: the wrist, the two pad points (the aperture's end points) and the digit tips.
+WRIST_SITE = "wrist"
+INDEX_PAD_SITE = "index_pad"
+THUMB_PAD_SITE = "thumb_pad"
+PAD_SITES = (INDEX_PAD_SITE, THUMB_PAD_SITE)
+
+#: Bodies of the hand (everything distal to the wrist joint).
+HAND_BODIES: tuple[str, ...] = (
+    "hand",
+    "index_1",
+    "index_2",
+    "index_3",
+    "thumb_1",
+    "thumb_2",
+    "thumb_3",
+)
+ARM_BODIES: tuple[str, ...] = ("upper_arm", "forearm", *HAND_BODIES)
+PAD_BODIES: tuple[str, ...] = ("index_3", "thumb_3")
+
+#: The start posture of the article's experiment (SPEC section 2) [deg]: the hand 20 cm in
+#: front of the body midline, fingers pointing medially, palm towards the body.
+HOME_POSTURE_DEG: tuple[float, ...] = (
+    69.15996882,
+    129.59325907,
+    -18.75322789,
+    20.0,
+    5.0,
+    5.0,
+    5.0,
+    -5.0,
+    -5.0,
+)
+
+
+class PlanarPoints:
+    """Points of the planar chain for a batch of postures (article equation 2).
+
+    Attributes hold ``(..., 2)`` arrays [m] in the world's x-y plane.
+    """
+
+    __slots__ = (
+        "shoulder",
+        "elbow",
+        "wrist",
+        "index_base",
+        "index_tip",
+        "thumb_tip",
+        "index_pad",
+        "thumb_pad",
+        "joints",
+        "hand_angle",
+    )
+
+    def __init__(self, **points: NDArray[np.float64]) -> None:
+        for name, value in points.items():
+            setattr(self, name, value)
+
+
+@dataclass(frozen=True)
+class Arm:
+    """The compiled arm: limits, addresses and fast planar kinematics read off the MJCF.
+
+    Args:
+        model: a compiled model that contains the arm (``scene.xml`` or a composed scene).
+    """
+
+    model: mujoco.MjModel
+
+    @classmethod
+    def load(cls, name: str = "scene.xml") -> Arm:
+        """Load a model file from ``models/`` (``arm.xml`` or ``scene.xml``)."""
+        return cls(mujoco.MjModel.from_xml_path(str(model_path(name))))
+
+    @cached_property
+    def joint_ids(self) -> NDArray[np.int64]:
+        return np.array([self.model.joint(n).id for n in JOINT_NAMES], dtype=np.int64)
+
+    @cached_property
+    def qpos_adr(self) -> NDArray[np.int64]:
+        """``qpos`` address of each joint, in :data:`JOINT_NAMES` order, shape (9,)."""
+        return np.array([self.model.jnt_qposadr[j] for j in self.joint_ids], dtype=np.int64)
+
+    @cached_property
+    def dof_adr(self) -> NDArray[np.int64]:
+        """``qvel`` address of each joint, in :data:`JOINT_NAMES` order, shape (9,)."""
+        return np.array([self.model.jnt_dofadr[j] for j in self.joint_ids], dtype=np.int64)
+
+    @cached_property
+    def lower(self) -> NDArray[np.float64]:
+        """Lower joint limits [rad], shape (9,)."""
+        return np.array(self.model.jnt_range[self.joint_ids, 0], dtype=np.float64)
+
+    @cached_property
+    def upper(self) -> NDArray[np.float64]:
+        """Upper joint limits [rad], shape (9,)."""
+        return np.array(self.model.jnt_range[self.joint_ids, 1], dtype=np.float64)
+
+    @property
+    def span(self) -> NDArray[np.float64]:
+        """Range of motion of each joint [rad], shape (9,)."""
+        return self.upper - self.lower
+
+    @cached_property
+    def shoulder_xy(self) -> NDArray[np.float64]:
+        """Shoulder position in the world [m], shape (2,)."""
+        return np.array(self.model.body("upper_arm").pos[:2], dtype=np.float64)
+
+    @cached_property
+    def plane_z(self) -> float:
+        """Height of the plane of the arm [m]."""
+        return float(self.model.body("upper_arm").pos[2])
+
+    @cached_property
+    def _offsets(self) -> dict[str, NDArray[np.float64]]:
+        m = self.model
+
+        def xy(v: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.array(v[:2], dtype=np.float64)
+
+        return {
+            "upper": xy(m.body("forearm").pos),
+            "fore": xy(m.body("hand").pos),
+            "palm": xy(m.body("index_1").pos),
+            "thumb0": xy(m.body("thumb_1").pos),
+            "i1": xy(m.body("index_2").pos),
+            "i2": xy(m.body("index_3").pos),
+            "i3": xy(m.site("index_tip").pos),
+            "t1": xy(m.body("thumb_2").pos),
+            "t2": xy(m.body("thumb_3").pos),
+            "t3": xy(m.site("thumb_tip").pos),
+            "ipad": xy(m.site(INDEX_PAD_SITE).pos),
+            "tpad": xy(m.site(THUMB_PAD_SITE).pos),
+        }
+
+    def in_limits(self, posture: NDArray[np.float64], atol: float = 1e-12) -> NDArray[np.bool_]:
+        """Whether each posture of a ``(..., 9)`` batch lies within the joint limits."""
+        p = np.asarray(posture)
+        return np.all((p >= self.lower - atol) & (p <= self.upper + atol), axis=-1)
+
+    def clip(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Postures clipped into the joint limits, same shape."""
+        return np.clip(posture, self.lower, self.upper)
+
+    def planar(self, posture: NDArray[np.float64]) -> PlanarPoints:
+        """The article's planar forward kinematics (equation 2) for a batch of postures.
+
+        Args:
+            posture: joint angles [rad], shape (..., 9), :data:`JOINT_NAMES` order.
+
+        Returns:
+            Joint, tip and pad positions [m], each of shape (..., 2), and the hand's absolute
+            angle [rad] (shape (...)).  ``joints`` stacks the nine joint locations and the two
+            tips, shape (..., 11, 2).
+        """
+        q = np.asarray(posture, dtype=np.float64)
+        o = self._offsets
+
+        def rot(angle: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+            c, s = np.cos(angle), np.sin(angle)
+            return np.stack((c * v[0] - s * v[1], s * v[0] + c * v[1]), axis=-1)
+
+        a_upper = q[..., 0]
+        a_fore = a_upper + q[..., 1]
+        a_hand = a_fore + q[..., 2]
+        shoulder = np.broadcast_to(self.shoulder_xy, (*q.shape[:-1], 2))
+        elbow = shoulder + rot(a_upper, o["upper"])
+        wrist = elbow + rot(a_fore, o["fore"])
+        index_base = wrist + rot(a_hand, o["palm"])
+        a_i1 = a_hand + q[..., 4]
+        a_i2 = a_i1 + q[..., 5]
+        a_i3 = a_i2 + q[..., 6]
+        i2 = index_base + rot(a_i1, o["i1"])
+        i3 = i2 + rot(a_i2, o["i2"])
+        index_tip = i3 + rot(a_i3, o["i3"])
+        thumb_base = wrist + rot(a_hand, o["thumb0"])
+        a_t1 = a_hand + q[..., 3]
+        a_t2 = a_t1 + q[..., 7]
+        a_t3 = a_t2 + q[..., 8]
+        t2 = thumb_base + rot(a_t1, o["t1"])
+        t3 = t2 + rot(a_t2, o["t2"])
+        thumb_tip = t3 + rot(a_t3, o["t3"])
+        joints = np.stack(
+            (shoulder, elbow, wrist, thumb_base, index_base, i2, i3, t2, t3, index_tip, thumb_tip),
+            axis=-2,
+        )
+        return PlanarPoints(
+            shoulder=shoulder,
+            elbow=elbow,
+            wrist=wrist,
+            index_base=index_base,
+            index_tip=index_tip,
+            thumb_tip=thumb_tip,
+            index_pad=i3 + rot(a_i3, o["ipad"]),
+            thumb_pad=t3 + rot(a_t3, o["tpad"]),
+            joints=joints,
+            hand_angle=a_hand,
+        )
+
+    def aperture(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Distance between the two pad points [m] for postures of shape (..., 9)."""
+        pts = self.planar(posture)
+        return np.asarray(np.linalg.norm(pts.index_pad - pts.thumb_pad, axis=-1))
+
+    def grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Midpoint of the pads [m], shape (..., 2)."""
+        pts = self.planar(posture)
+        return np.asarray(0.5 * (pts.index_pad + pts.thumb_pad))
+
+    @property
+    def home(self) -> NDArray[np.float64]:
+        """The start posture of SPEC section 2 [rad], shape (9,)."""
+        return np.radians(np.array(HOME_POSTURE_DEG))

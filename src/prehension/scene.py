@@ -1,0 +1,473 @@
+"""Compose a task scene: the arm at its table, the object to grasp, obstacles, the start posture.
+
+Everything compiles to one MuJoCo model through :class:`mujoco.MjSpec`, starting from
+``models/scene.xml``.  The object to grasp is a free body resting on the table, so physics can
+push it; obstacles are fixed to the world.
+
+Example::
+
+    scene = compose(Cylinder(pos=(0.21, 0.41), diameter=0.05))
+    scene.model      # mujoco.MjModel
+    scene.target     # where and how wide the object is at the plane of the hand
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Union
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension import validation as v
+from prehension.errors import InvalidInputError, SceneError
+from prehension.model import ARM_BODIES, JOINT_NAMES, Arm
+from prehension.paths import model_path
+
+#: Widest object the precision grip can take between the pads [m].
+MAX_GRASP_WIDTH = 0.12
+#: Objects and obstacles collide with the arm (bit 0) and rest on the table (bit 1).
+_OBJECT_BITS = 3
+_WORKSPACE = (-0.6, 0.8, 0.0, 0.8)  # table top: x min, x max, y min, y max [m]
+
+
+def _xy(field_name: str, pos: tuple[float, float] | NDArray[np.float64]) -> tuple[float, float]:
+    p = v.vector(field_name, pos, 2)
+    x0, x1, y0, y1 = _WORKSPACE
+    v.in_range(f"{field_name}[0]", p[0], x0, x1, unit="m (table x)")
+    v.in_range(f"{field_name}[1]", p[1], y0, y1, unit="m (table y)")
+    return float(p[0]), float(p[1])
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A vertical cylinder standing on the table.
+
+    Attributes:
+        pos: centre on the table (x, y) [m].
+        diameter: [m].
+        height: [m].
+    """
+
+    pos: tuple[float, float]
+    diameter: float
+    height: float = 0.09
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pos", _xy("pos", self.pos))
+        v.positive("diameter", self.diameter, unit="m")
+        v.in_range("height", self.height, 0.0, 1.0, unit="m", low_open=True)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box standing on the table (an obstacle).
+
+    Attributes:
+        pos: centre on the table (x, y) [m].
+        size: full extents (x, y, z) [m].
+        yaw: rotation about the vertical [rad].
+    """
+
+    pos: tuple[float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pos", _xy("pos", self.pos))
+        size = v.vector("size", self.size, 3)
+        for i, s in enumerate(size):
+            v.in_range(f"size[{i}]", s, 0.0, 2.0, unit="m", low_open=True)
+        object.__setattr__(self, "size", tuple(float(s) for s in size))
+        v.finite("yaw", self.yaw)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A watertight mesh file (any format trimesh reads) standing on the table.
+
+    Attributes:
+        path: the mesh file.
+        pos: where the centre of its cross-section at the plane of the hand goes (x, y) [m].
+        scale: uniform scale applied to the file's coordinates (e.g. 0.001 for millimetres).
+        yaw: rotation about the vertical [rad].
+    """
+
+    path: str | Path
+    pos: tuple[float, float]
+    scale: float = 1.0
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pos", _xy("pos", self.pos))
+        v.positive("scale", self.scale)
+        v.finite("yaw", self.yaw)
+        if not Path(self.path).is_file():
+            raise InvalidInputError("path", f"mesh file not found: {self.path}")
+
+
+Shape = Union[Cylinder, Box, Mesh]
+
+
+@dataclass(frozen=True)
+class Target:
+    """The object to grasp as the planner sees it, at the plane of the hand.
+
+    Attributes:
+        centre: centre of the object's cross-section (x, y) [m].
+        width: grasp width, the diameter of a cylinder or the narrowest width of a mesh's
+            cross-section [m].
+        axis: direction, in the object's frame, across which ``width`` is measured [rad].
+    """
+
+    centre: NDArray[np.float64]
+    width: float
+    axis: float = 0.0
+
+
+@dataclass(frozen=True)
+class _MeshData:
+    vertices: NDArray[np.float64]  # (n, 3), in the body frame
+    faces: NDArray[np.int64]  # (m, 3)
+    width: float
+    axis: float
+    height: float
+
+
+def _load_mesh(mesh: Mesh, plane_z: float) -> _MeshData:
+    import trimesh
+
+    try:
+        tm = trimesh.load(str(mesh.path), force="mesh")
+    except Exception as exc:  # trimesh raises many kinds
+        raise InvalidInputError("path", f"cannot read mesh {mesh.path}: {exc}") from None
+    if not isinstance(tm, trimesh.Trimesh) or len(tm.faces) == 0:
+        raise InvalidInputError("path", f"{mesh.path} holds no triangle mesh")
+    if not tm.is_watertight:
+        raise InvalidInputError("path", f"mesh {mesh.path} is not watertight")
+    tm = tm.copy()
+    tm.apply_scale(float(mesh.scale))
+    tm.apply_translation([0.0, 0.0, -tm.bounds[0, 2]])  # stand it on the table
+    height = float(tm.bounds[1, 2])
+    if not 0.0 < plane_z < height:
+        raise InvalidInputError(
+            "path", f"mesh is {height:.3f} m tall; it must reach the hand's plane z={plane_z} m"
+        )
+    section = tm.section(plane_origin=[0.0, 0.0, plane_z], plane_normal=[0.0, 0.0, 1.0])
+    if section is None:
+        raise SceneError(f"mesh {mesh.path} has no cross-section at z={plane_z} m")
+    pts = np.asarray(section.vertices)[:, :2]
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    width, axis = _narrowest_width(pts)
+    # Body frame: origin at the section's centre at table height.
+    vertices = np.asarray(tm.vertices) - [centre[0], centre[1], 0.0]
+    return _MeshData(vertices, np.asarray(tm.faces, dtype=np.int64), width, axis, height)
+
+
+def _narrowest_width(points: NDArray[np.float64]) -> tuple[float, float]:
+    """Narrowest width of a planar point set and the direction it is measured along."""
+    angles = np.linspace(0.0, math.pi, 360, endpoint=False)
+    dirs = np.stack((np.cos(angles), np.sin(angles)), axis=1)
+    proj = points @ dirs.T
+    widths = proj.max(axis=0) - proj.min(axis=0)
+    i = int(np.argmin(widths))
+    return float(widths[i]), float(angles[i])
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """What a task puts on the table.
+
+    Attributes:
+        target: the object to grasp (a :class:`Cylinder` or a :class:`Mesh`).
+        obstacles: fixed obstacles (cylinders, boxes, meshes).
+        start: start posture [rad], shape (9,), :data:`~prehension.model.JOINT_NAMES` order;
+            ``None`` is the ``home`` keyframe.
+        object_mass: mass of the object [kg].
+        friction: sliding friction coefficient of the object.
+    """
+
+    target: Cylinder | Mesh
+    obstacles: tuple[Shape, ...] = ()
+    start: tuple[float, ...] | None = None
+    object_mass: float = 0.1
+    friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.target, (Cylinder, Mesh)):
+            raise InvalidInputError(
+                "target", f"must be a Cylinder or a Mesh, got {type(self.target).__name__}"
+            )
+        obstacles = tuple(self.obstacles)
+        for i, ob in enumerate(obstacles):
+            if not isinstance(ob, (Cylinder, Box, Mesh)):
+                raise InvalidInputError(
+                    f"obstacles[{i}]", f"must be a Cylinder, Box or Mesh, got {type(ob).__name__}"
+                )
+        object.__setattr__(self, "obstacles", obstacles)
+        if self.start is not None:
+            start = v.vector("start", self.start, len(JOINT_NAMES))
+            object.__setattr__(self, "start", tuple(float(x) for x in start))
+        v.in_range("object_mass", self.object_mass, 0.0, 10.0, unit="kg", low_open=True)
+        v.in_range("friction", self.friction, 0.0, 5.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled task scene.
+
+    Attributes:
+        spec: what was composed.
+        model: the compiled MuJoCo model.
+        target: the object to grasp at the plane of the hand.
+        start: the start posture [rad], shape (9,).
+    """
+
+    spec: SceneSpec
+    model: mujoco.MjModel
+    target: Target
+    start: NDArray[np.float64]
+    object_geom: int
+    obstacle_geoms: tuple[int, ...]
+
+    @cached_property
+    def arm(self) -> Arm:
+        return Arm(self.model)
+
+    @cached_property
+    def object_body(self) -> int:
+        return int(self.model.body("object").id)
+
+    @cached_property
+    def object_qpos_adr(self) -> int:
+        """First ``qpos`` address of the object's free joint (3 position + 4 quaternion)."""
+        return int(self.model.joint("object_free").qposadr[0])
+
+    @cached_property
+    def arm_geoms(self) -> frozenset[int]:
+        """Collision geoms of the arm and hand."""
+        ids = {self.model.body(b).id for b in ARM_BODIES}
+        return frozenset(
+            g
+            for g in range(self.model.ngeom)
+            if self.model.geom_bodyid[g] in ids and self.model.geom_contype[g] != 0
+        )
+
+    def data(self, posture: NDArray[np.float64] | None = None) -> mujoco.MjData:
+        """A fresh ``MjData`` at ``posture`` (default: the start), kinematics computed."""
+        d = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, d, 0)
+        q = self.start if posture is None else np.asarray(posture)
+        d.qpos[self.arm.qpos_adr] = q
+        d.ctrl[:] = q
+        mujoco.mj_forward(self.model, d)
+        return d
+
+
+def compose(
+    target: Cylinder | Mesh | SceneSpec,
+    obstacles: tuple[Shape, ...] | list[Shape] = (),
+    *,
+    start: NDArray[np.float64] | tuple[float, ...] | None = None,
+    object_mass: float = 0.1,
+    friction: float = 1.0,
+) -> Scene:
+    """Compose and compile a task scene.
+
+    Args:
+        target: the object to grasp, or a whole :class:`SceneSpec`.
+        obstacles: fixed obstacles.
+        start: start posture [rad], shape (9,); default the ``home`` keyframe.
+        object_mass: [kg].
+        friction: sliding friction of the object.
+
+    Raises:
+        InvalidInputError: a value is out of range (the message names the field).
+        SceneError: things overlap in the start posture, or a mesh cannot be used.
+    """
+    if isinstance(target, SceneSpec):
+        spec = target
+    else:
+        spec = SceneSpec(
+            target=target,
+            obstacles=tuple(obstacles),
+            start=None if start is None else tuple(np.asarray(start, dtype=float).ravel()),
+            object_mass=object_mass,
+            friction=friction,
+        )
+    mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
+    base = mj.compile()
+    arm = Arm(base)
+    plane_z = arm.plane_z
+    start_q = arm.home if spec.start is None else np.asarray(spec.start)
+    if not bool(arm.in_limits(start_q, atol=1e-9)):
+        bad = [
+            f"{n} {np.degrees(q):.1f} deg not in [{np.degrees(lo):.0f}, {np.degrees(hi):.0f}]"
+            for n, q, lo, hi in zip(JOINT_NAMES, start_q, arm.lower, arm.upper)
+            if not lo - 1e-9 <= q <= hi + 1e-9
+        ]
+        raise InvalidInputError("start", "outside the joint limits: " + "; ".join(bad))
+
+    target_info = _add_object(mj, spec, plane_z)
+    obstacle_names = [_add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)]
+    try:
+        model = mj.compile()
+    except Exception as exc:
+        raise SceneError(f"the composed scene does not compile: {exc}") from exc
+    scene = Scene(
+        spec=spec,
+        model=model,
+        target=target_info,
+        start=start_q.astype(np.float64),
+        object_geom=int(model.geom("object").id),
+        obstacle_geoms=tuple(int(model.geom(n).id) for n in obstacle_names),
+    )
+    _check_overlaps(scene)
+    return scene
+
+
+def _add_object(mj: mujoco.MjSpec, spec: SceneSpec, plane_z: float) -> Target:
+    t = spec.target
+    common = {
+        "contype": _OBJECT_BITS,
+        "conaffinity": _OBJECT_BITS,
+        "friction": [spec.friction, 0.005, 0.0001],
+        "condim": 4,
+        "mass": spec.object_mass,
+        "rgba": [0.9, 0.75, 0.2, 1.0],
+    }
+    if isinstance(t, Cylinder):
+        if t.diameter > MAX_GRASP_WIDTH:
+            raise InvalidInputError(
+                "diameter",
+                f"must be in (0, {MAX_GRASP_WIDTH}] m, the widest the hand can span; "
+                f"got {t.diameter:g}",
+            )
+        if t.height <= plane_z:
+            raise InvalidInputError(
+                "height", f"must exceed the hand's plane, {plane_z} m, to be grasped; got {t.height}"
+            )
+        body = mj.worldbody.add_body(name="object", pos=[t.pos[0], t.pos[1], t.height / 2])
+        body.add_freejoint(name="object_free")
+        body.add_geom(
+            name="object",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[t.diameter / 2, t.height / 2, 0.0],
+            **common,
+        )
+        return Target(np.array(t.pos, dtype=np.float64), float(t.diameter), 0.0)
+    md = _load_mesh(t, plane_z)
+    if md.width > MAX_GRASP_WIDTH:
+        raise InvalidInputError(
+            "path",
+            f"grasp width must be in (0, {MAX_GRASP_WIDTH}] m, the widest the hand can span; "
+            f"this mesh is {md.width:.3f} m at its narrowest",
+        )
+    _add_mesh_asset(mj, "object_mesh", md)
+    quat = [math.cos(t.yaw / 2), 0.0, 0.0, math.sin(t.yaw / 2)]
+    body = mj.worldbody.add_body(name="object", pos=[t.pos[0], t.pos[1], 0.0], quat=quat)
+    body.add_freejoint(name="object_free")
+    body.add_geom(name="object", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh", **common)
+    return Target(np.array(t.pos, dtype=np.float64), md.width, md.axis)
+
+
+def _add_mesh_asset(mj: mujoco.MjSpec, name: str, md: _MeshData) -> None:
+    mesh = mj.add_mesh(name=name)
+    mesh.uservert = md.vertices.ravel().tolist()
+    mesh.userface = md.faces.ravel().tolist()
+
+
+def _add_obstacle(mj: mujoco.MjSpec, name: str, ob: Shape, plane_z: float) -> str:
+    common = {
+        "contype": _OBJECT_BITS,
+        "conaffinity": _OBJECT_BITS,
+        "rgba": [0.55, 0.25, 0.25, 1.0],
+    }
+    if isinstance(ob, Cylinder):
+        mj.worldbody.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[ob.pos[0], ob.pos[1], ob.height / 2],
+            size=[ob.diameter / 2, ob.height / 2, 0.0],
+            **common,
+        )
+    elif isinstance(ob, Box):
+        sx, sy, sz = ob.size
+        mj.worldbody.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[ob.pos[0], ob.pos[1], sz / 2],
+            quat=[math.cos(ob.yaw / 2), 0.0, 0.0, math.sin(ob.yaw / 2)],
+            size=[sx / 2, sy / 2, sz / 2],
+            **common,
+        )
+    else:
+        md = _load_mesh(ob, plane_z)
+        _add_mesh_asset(mj, f"{name}_mesh", md)
+        mj.worldbody.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"{name}_mesh",
+            pos=[ob.pos[0], ob.pos[1], 0.0],
+            quat=[math.cos(ob.yaw / 2), 0.0, 0.0, math.sin(ob.yaw / 2)],
+            **common,
+        )
+    return name
+
+
+def _check_overlaps(scene: Scene) -> None:
+    """Reject an object or obstacle that overlaps the arm at the start, or each other."""
+    m = scene.model
+    d = scene.data()
+    arm = scene.arm_geoms
+    things = {scene.object_geom: "the object", **{g: f"obstacles[{i}]" for i, g in enumerate(scene.obstacle_geoms)}}
+    for c in d.contact[: d.ncon]:
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if c.dist >= 0:
+            continue
+        for a, b in ((g1, g2), (g2, g1)):
+            if a in arm and b in things:
+                raise SceneError(
+                    f"{things[b]} overlaps the arm ({m.geom(a).name}) in the start posture "
+                    f"by {-c.dist * 1000:.1f} mm; move it or change the start posture"
+                )
+    # Obstacles are fixed to the world, so MuJoCo does not collide them with each other:
+    # ask the distance query instead.
+    ids = list(things)
+    fromto = np.zeros(6)
+    for i, a in enumerate(ids):
+        for b in ids[i + 1 :]:
+            dist = mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto)
+            if dist < 0:
+                raise SceneError(
+                    f"{things[a]} and {things[b]} overlap by {-dist * 1000:.1f} mm; "
+                    "move one of them"
+                )
+
+
+def default_scene_spec() -> SceneSpec:
+    """The default grasp: a 5 cm cylinder behind the back of the hand (needs a detour)."""
+    return SceneSpec(target=Cylinder(pos=DEFAULT_OBJECT_POS, diameter=DEFAULT_OBJECT_DIAMETER))
+
+
+#: The default task's object: 30 cm from the hand at 45 degrees to the near edge [m].
+DEFAULT_OBJECT_POS: tuple[float, float] = (0.212, 0.412)
+DEFAULT_OBJECT_DIAMETER = 0.05
+
+
+__all__ = [
+    "MAX_GRASP_WIDTH",
+    "Box",
+    "Cylinder",
+    "Mesh",
+    "Scene",
+    "SceneSpec",
+    "Shape",
+    "Target",
+    "compose",
+    "default_scene_spec",
+]
