@@ -33,26 +33,33 @@
               friction="1.0 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"
               priority="1" rgba="0.6 0.6 0.9 0.4"/>
       </default>
+      <!-- Gains (docs/model.md): kp = I_max w^2 and kv = 2 z sqrt(kp I_max) with w = 240 rad/s and
+           z = 0.6 at each joint's largest inertia I_max (link inertia over the workspace plus
+           armature), so every servo lags its target by kv/kp = 5 ms: a 1 s bell-shaped reach is
+           tracked within about 0.5 deg RMS.  Armature evens out the posture-dependent inertia
+           and keeps w * timestep below 0.45 (stable with implicitfast at 1 ms).  forcerange is a
+           human-like torque limit; it only binds on steps and impacts, not on planned reaches. -->
       <default class="proximal">
-        <joint armature="0.02" damping="0.5"/>
-        <position kp="4000" kv="80"/>
+        <joint damping="0.5"/>
         <default class="shoulder">
-          <joint range="-60 110"/>
+          <joint range="-60 110" armature="0.05"/>
+          <position kp="28000" kv="140" forcerange="-120 120"/>
         </default>
         <default class="elbow">
-          <joint range="0 160"/>
-          <position kp="2500" kv="50"/>
+          <joint range="0 160" armature="0.03"/>
+          <position kp="5800" kv="29" forcerange="-80 80"/>
         </default>
       </default>
       <default class="wrist">
-        <joint range="-60 60" armature="0.005" damping="0.05"/>
-        <position kp="300" kv="6"/>
+        <joint range="-60 60" armature="0.003" damping="0.05"/>
+        <position kp="340" kv="1.7" forcerange="-20 20"/>
       </default>
       <default class="digit">
-        <joint armature="0.0005" damping="0.002"/>
-        <position kp="12" kv="0.12" forcerange="-1.5 1.5"/>
+        <joint armature="0.001" damping="0.002"/>
+        <position kp="60" kv="0.3" forcerange="-1.5 1.5"/>
         <default class="thumb_base">
           <joint range="15 50"/>
+          <position kp="95" kv="0.47"/>
         </default>
         <default class="index_mcp">
           <joint range="0 35"/>

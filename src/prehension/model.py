@@ -114,6 +114,17 @@ class PlanarPoints:
         "hand_angle",
     )
 
+    shoulder: NDArray[np.float64]
+    elbow: NDArray[np.float64]
+    wrist: NDArray[np.float64]
+    index_base: NDArray[np.float64]
+    index_tip: NDArray[np.float64]
+    thumb_tip: NDArray[np.float64]
+    index_pad: NDArray[np.float64]
+    thumb_pad: NDArray[np.float64]
+    joints: NDArray[np.float64]
+    hand_angle: NDArray[np.float64]
+
     def __init__(self, **points: NDArray[np.float64]) -> None:
         for name, value in points.items():
             setattr(self, name, value)
@@ -194,6 +205,33 @@ class Arm:
             "ipad": xy(m.site(INDEX_PAD_SITE).pos),
             "tpad": xy(m.site(THUMB_PAD_SITE).pos),
         }
+
+    @cached_property
+    def distal_reach(self) -> NDArray[np.float64]:
+        """For each joint, the farthest any point of the body reaches beyond it [m], (9,).
+
+        A joint turning by ``a`` radians moves no point more than ``a`` times this; capsule
+        radii are included.
+        """
+        lengths = np.array([SEGMENT_LENGTHS[n] for n in JOINT_NAMES])
+        radius = float(self.model.geom_size[:, 0].max())
+        index = lengths[4] + lengths[5] + lengths[6]
+        thumb = lengths[3] + lengths[7] + lengths[8]
+        hand = max(lengths[2] + index, thumb)
+        reach = np.array(
+            [
+                lengths[0] + lengths[1] + hand,
+                lengths[1] + hand,
+                hand,
+                thumb,
+                index,
+                lengths[5] + lengths[6],
+                lengths[6],
+                lengths[7] + lengths[8],
+                lengths[8],
+            ]
+        )
+        return reach + min(radius, 0.05)
 
     def in_limits(self, posture: NDArray[np.float64], atol: float = 1e-12) -> NDArray[np.bool_]:
         """Whether each posture of a ``(..., 9)`` batch lies within the joint limits."""

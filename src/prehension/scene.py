@@ -14,10 +14,10 @@ Example::
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Union
 
 import mujoco
 import numpy as np
@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from prehension import validation as v
 from prehension.errors import InvalidInputError, SceneError
-from prehension.model import ARM_BODIES, JOINT_NAMES, Arm
+from prehension.model import ARM_BODIES, JOINT_NAMES, JOINT_RANGES_DEG, Arm
 from prehension.paths import model_path
 
 #: Widest object the precision grip can take between the pads [m].
@@ -36,11 +36,24 @@ _WORKSPACE = (-0.6, 0.8, 0.0, 0.8)  # table top: x min, x max, y min, y max [m]
 
 
 def _xy(field_name: str, pos: tuple[float, float] | NDArray[np.float64]) -> tuple[float, float]:
-    p = v.vector(field_name, pos, 2)
+    try:
+        p = np.asarray(pos, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            field_name, f"must be (x, y) on the table [m], got {pos!r}"
+        ) from None
+    if p.size != 2:
+        raise InvalidInputError(field_name, f"must be (x, y) on the table [m], got {p.size} values")
     x0, x1, y0, y1 = _WORKSPACE
     v.in_range(f"{field_name}[0]", p[0], x0, x1, unit="m (table x)")
     v.in_range(f"{field_name}[1]", p[1], y0, y1, unit="m (table y)")
     return float(p[0]), float(p[1])
+
+
+class OverlapError(InvalidInputError, SceneError):
+    """The object or an obstacle overlaps the arm in its start posture, or they overlap each
+    other.  Both an :class:`InvalidInputError` (``field`` is ``target`` or ``obstacles[i]``)
+    and a :class:`SceneError`."""
 
 
 @dataclass(frozen=True)
@@ -79,9 +92,7 @@ class Box:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pos", _xy("pos", self.pos))
-        size = v.vector("size", self.size, 3)
-        for i, s in enumerate(size):
-            v.in_range(f"size[{i}]", s, 0.0, 2.0, unit="m", low_open=True)
+        size = v.vector("size", self.size, 3, low=0.0, high=2.0, unit="m", low_open=True)
         object.__setattr__(self, "size", tuple(float(s) for s in size))
         v.finite("yaw", self.yaw)
 
@@ -110,7 +121,7 @@ class Mesh:
             raise InvalidInputError("path", f"mesh file not found: {self.path}")
 
 
-Shape = Union[Cylinder, Box, Mesh]
+Shape = Cylinder | Box | Mesh
 
 
 @dataclass(frozen=True)
@@ -148,7 +159,9 @@ def _load_mesh(mesh: Mesh, plane_z: float) -> _MeshData:
     if not isinstance(tm, trimesh.Trimesh) or len(tm.faces) == 0:
         raise InvalidInputError("path", f"{mesh.path} holds no triangle mesh")
     if not tm.is_watertight:
-        raise InvalidInputError("path", f"mesh {mesh.path} is not watertight")
+        raise InvalidInputError(
+            "path", f"must be a watertight (closed) triangle mesh; {mesh.path} is not watertight"
+        )
     tm = tm.copy()
     tm.apply_scale(float(mesh.scale))
     tm.apply_translation([0.0, 0.0, -tm.bounds[0, 2]])  # stand it on the table
@@ -176,6 +189,33 @@ def _narrowest_width(points: NDArray[np.float64]) -> tuple[float, float]:
     widths = proj.max(axis=0) - proj.min(axis=0)
     i = int(np.argmin(widths))
     return float(widths[i]), float(angles[i])
+
+
+def _check_start(start: Sequence[float] | NDArray[np.float64]) -> tuple[float, ...]:
+    """A start posture [rad], shape (9,), checked against Table 1's joint ranges."""
+    try:
+        q = np.asarray(start, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            "start", f"must be {len(JOINT_NAMES)} joint angles [rad], got {start!r}"
+        ) from None
+    if q.size != len(JOINT_NAMES):
+        raise InvalidInputError(
+            "start", f"must be {len(JOINT_NAMES)} joint angles [rad] {JOINT_NAMES}, got {q.size}"
+        )
+    for i, (name, x) in enumerate(zip(JOINT_NAMES, q, strict=True)):
+        lo, hi = JOINT_RANGES_DEG[name]
+        field = f"start[{i}] ({name})"
+        allowed = f"[{lo:g}, {hi:g}] deg = [{math.radians(lo):.4f}, {math.radians(hi):.4f}] rad"
+        if not math.isfinite(x):
+            raise InvalidInputError(field, f"must be a finite angle in {allowed}, got {x}")
+        if not math.radians(lo) - 1e-9 <= x <= math.radians(hi) + 1e-9:
+            raise InvalidInputError(
+                field,
+                f"outside the joint limits: must be in {allowed} (Table 1), "
+                f"got {math.degrees(x):.2f} deg",
+            )
+    return tuple(float(x) for x in q)
 
 
 @dataclass(frozen=True)
@@ -210,8 +250,7 @@ class SceneSpec:
                 )
         object.__setattr__(self, "obstacles", obstacles)
         if self.start is not None:
-            start = v.vector("start", self.start, len(JOINT_NAMES))
-            object.__setattr__(self, "start", tuple(float(x) for x in start))
+            object.__setattr__(self, "start", _check_start(self.start))
         v.in_range("object_mass", self.object_mass, 0.0, 10.0, unit="kg", low_open=True)
         v.in_range("friction", self.friction, 0.0, 5.0, low_open=True)
 
@@ -270,7 +309,7 @@ class Scene:
 
 def compose(
     target: Cylinder | Mesh | SceneSpec,
-    obstacles: tuple[Shape, ...] | list[Shape] = (),
+    obstacles: Sequence[Shape] = (),
     *,
     start: NDArray[np.float64] | tuple[float, ...] | None = None,
     object_mass: float = 0.1,
@@ -307,13 +346,15 @@ def compose(
     if not bool(arm.in_limits(start_q, atol=1e-9)):
         bad = [
             f"{n} {np.degrees(q):.1f} deg not in [{np.degrees(lo):.0f}, {np.degrees(hi):.0f}]"
-            for n, q, lo, hi in zip(JOINT_NAMES, start_q, arm.lower, arm.upper)
+            for n, q, lo, hi in zip(JOINT_NAMES, start_q, arm.lower, arm.upper, strict=True)
             if not lo - 1e-9 <= q <= hi + 1e-9
         ]
         raise InvalidInputError("start", "outside the joint limits: " + "; ".join(bad))
 
     target_info = _add_object(mj, spec, plane_z)
-    obstacle_names = [_add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)]
+    obstacle_names = [
+        _add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)
+    ]
     try:
         model = mj.compile()
     except Exception as exc:
@@ -349,7 +390,8 @@ def _add_object(mj: mujoco.MjSpec, spec: SceneSpec, plane_z: float) -> Target:
             )
         if t.height <= plane_z:
             raise InvalidInputError(
-                "height", f"must exceed the hand's plane, {plane_z} m, to be grasped; got {t.height}"
+                "height",
+                f"must exceed the hand's plane, {plane_z} m, to be grasped; got {t.height}",
             )
         body = mj.worldbody.add_body(name="object", pos=[t.pos[0], t.pos[1], t.height / 2])
         body.add_freejoint(name="object_free")
@@ -420,21 +462,36 @@ def _add_obstacle(mj: mujoco.MjSpec, name: str, ob: Shape, plane_z: float) -> st
 
 
 def _check_overlaps(scene: Scene) -> None:
-    """Reject an object or obstacle that overlaps the arm at the start, or each other."""
+    """Reject an object or obstacle that overlaps the arm at the start, or each other.
+
+    Raises:
+        OverlapError: naming the field (``target`` or ``obstacles[i]``) and the allowed
+            overlap (none).
+    """
     m = scene.model
     d = scene.data()
     arm = scene.arm_geoms
-    things = {scene.object_geom: "the object", **{g: f"obstacles[{i}]" for i, g in enumerate(scene.obstacle_geoms)}}
+    things = {
+        scene.object_geom: "target",
+        **{g: f"obstacles[{i}]" for i, g in enumerate(scene.obstacle_geoms)},
+    }
+    worst: dict[int, tuple[float, int]] = {}  # thing -> (deepest penetration [m], arm geom)
     for c in d.contact[: d.ncon]:
         g1, g2 = int(c.geom1), int(c.geom2)
         if c.dist >= 0:
             continue
         for a, b in ((g1, g2), (g2, g1)):
-            if a in arm and b in things:
-                raise SceneError(
-                    f"{things[b]} overlaps the arm ({m.geom(a).name}) in the start posture "
-                    f"by {-c.dist * 1000:.1f} mm; move it or change the start posture"
-                )
+            if a in arm and b in things and -c.dist > worst.get(b, (0.0, -1))[0]:
+                worst[b] = (-float(c.dist), a)
+    for b in things:  # in field order: the target first, then the obstacles
+        if b in worst:
+            depth, a = worst[b]
+            raise OverlapError(
+                things[b],
+                f"overlaps the arm ({m.geom(a).name}) by {depth * 1000:.1f} mm in the start "
+                "posture; allowed overlap: none (distance >= 0 mm). Move it or change the "
+                "start posture",
+            )
     # Obstacles are fixed to the world, so MuJoCo does not collide them with each other:
     # ask the distance query instead.
     ids = list(things)
@@ -443,9 +500,10 @@ def _check_overlaps(scene: Scene) -> None:
         for b in ids[i + 1 :]:
             dist = mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto)
             if dist < 0:
-                raise SceneError(
-                    f"{things[a]} and {things[b]} overlap by {-dist * 1000:.1f} mm; "
-                    "move one of them"
+                raise OverlapError(
+                    things[b],
+                    f"overlaps {things[a]} by {-dist * 1000:.1f} mm; allowed overlap: none "
+                    "(distance >= 0 mm). Move one of them",
                 )
 
 
@@ -464,6 +522,7 @@ __all__ = [
     "Box",
     "Cylinder",
     "Mesh",
+    "OverlapError",
     "Scene",
     "SceneSpec",
     "Shape",

@@ -16,10 +16,16 @@ def finite(field: str, value: float) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InvalidInputError(field, f"must be a number, got {value!r}") from None
+        raise InvalidInputError(field, f"must be a finite number, got {value!r}") from None
     if not math.isfinite(x):
-        raise InvalidInputError(field, f"must be finite, got {x}")
+        raise InvalidInputError(field, f"must be a finite number in (-inf, inf), got {x}")
     return x
+
+
+def _interval(low: float, high: float, low_open: bool, unit: str) -> str:
+    lb = "(" if low_open or math.isinf(low) else "["
+    rb = ")" if math.isinf(high) else "]"
+    return f"{lb}{low:g}, {high:g}{rb}" + (f" {unit}" if unit else "")
 
 
 def in_range(
@@ -31,12 +37,20 @@ def in_range(
     unit: str = "",
     low_open: bool = False,
 ) -> float:
-    """``value`` checked to lie in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
-    x = finite(field, value)
+    """``value`` checked to lie in ``[low, high]`` (``(low, high]`` with ``low_open``).
+
+    The error message names ``field`` and the allowed interval, also for NaN and infinity.
+    """
+    allowed = _interval(low, high, low_open, unit)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, f"must be a number in {allowed}, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InvalidInputError(field, f"must be a finite number in {allowed}, got {x}")
     bad_low = x <= low if low_open else x < low
     if bad_low or x > high:
-        lb = "(" if low_open else "["
-        raise InvalidInputError(field, f"must be in {lb}{low:g}, {high:g}] {unit}, got {x:g}")
+        raise InvalidInputError(field, f"must be in {allowed}, got {x:g}")
     return x
 
 
@@ -54,14 +68,30 @@ def integer(field: str, value: int, low: int, high: int) -> int:
     return int(value)
 
 
-def vector(field: str, value: Sequence[float] | NDArray[np.float64], size: int) -> NDArray[np.float64]:
-    """A finite float vector of the given size."""
+def vector(
+    field: str,
+    value: Sequence[float] | NDArray[np.float64],
+    size: int,
+    *,
+    low: float = -math.inf,
+    high: float = math.inf,
+    unit: str = "",
+    low_open: bool = False,
+) -> NDArray[np.float64]:
+    """A finite float vector of the given size, each element in ``[low, high]``.
+
+    Elements are checked one by one, so the message names the element (``field[i]``) and the
+    allowed interval.
+    """
     try:
         v = np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise InvalidInputError(field, f"must be {size} numbers, got {value!r}") from None
+        raise InvalidInputError(
+            field,
+            f"must be {size} numbers in {_interval(low, high, low_open, unit)}, got {value!r}",
+        ) from None
     if v.size != size:
         raise InvalidInputError(field, f"must have {size} values, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise InvalidInputError(field, f"must be finite, got {v.tolist()}")
+    for i, x in enumerate(v):
+        in_range(f"{field}[{i}]", x, low, high, unit=unit, low_open=low_open)
     return v

@@ -1,0 +1,181 @@
+"""Collision and clearance queries through MuJoCo's own contact detection.
+
+Every check sets a posture in a scratch ``MjData``, runs ``mj_kinematics`` and
+``mj_collision`` and reads the contacts' signed distances.  The checker works on a copy of the
+scene's model whose geoms carry a margin, so that MuJoCo also reports pairs that are close but
+not yet touching (positive distances up to the margin).  No geometry is computed here: only
+the selection of which contact pairs count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.model import HAND_BODIES, PAD_BODIES
+from prehension.movement import Trajectory
+from prehension.scene import Scene
+
+#: Margin on every geom of the checker's model [m]: pairs closer than this are reported.
+DEFAULT_MARGIN = 0.012
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The result of a dense re-check of a movement.
+
+    Attributes:
+        min_distance: smallest signed distance between the body and anything (including
+            itself) before the final moment [m]; capped at the checker's margin.
+        deepest_penetration: largest penetration over all samples (>= 0) [m].
+        worst_time: normalised time of the smallest distance, in [0, 1].
+        pair: names of the two geoms at the smallest distance.
+        samples: how many moments were checked.
+    """
+
+    min_distance: float
+    deepest_penetration: float
+    worst_time: float
+    pair: tuple[str, str]
+    samples: int
+
+
+class CollisionChecker:
+    """MuJoCo contact queries for one scene.
+
+    Args:
+        scene: the composed task scene.
+        margin: geom margin of the checker's model copy [m].
+        grip_clearance: extra distance that every part of the hand but the distal
+            phalanges keeps from the object to grasp [m] (a precision grip), < ``margin``.
+    """
+
+    def __init__(
+        self, scene: Scene, margin: float = DEFAULT_MARGIN, grip_clearance: float = 0.008
+    ) -> None:
+        self.scene = scene
+        self.margin = float(margin)
+        m = _copy_model(scene.model)
+        m.geom_margin[:] = self.margin
+        self.model = m
+        self.data = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, self.data, 0)
+        self.qpos_adr = scene.arm.qpos_adr
+        self.obj_adr = scene.object_qpos_adr
+        self.home_object = self.data.qpos[self.obj_adr : self.obj_adr + 7].copy()
+        ng = m.ngeom
+        arm = np.zeros(ng, dtype=bool)
+        arm[list(scene.arm_geoms)] = True
+        hand_ids = {m.body(b).id for b in HAND_BODIES}
+        hand = arm & np.isin(m.geom_bodyid, list(hand_ids))
+        obj = np.zeros(ng, dtype=bool)
+        obj[scene.object_geom] = True
+        # Pairs that count: the body against anything (itself included) for full checks; the
+        # hand against the object or itself for hand-only checks.
+        self.full_pairs = arm[:, None] | arm[None, :]
+        hand_obj = (hand[:, None] & (hand | obj)[None, :]) | ((hand | obj)[:, None] & hand[None, :])
+        self.hand_pairs = hand_obj
+        # A precision grip: at the object only the distal phalanges come close; every other
+        # part of the hand keeps ``grip_clearance`` more (subtracted from its distances).
+        distal = np.isin(m.geom_bodyid, [m.body(b).id for b in PAD_BODIES])
+        self.extra = np.zeros((ng, ng))
+        others = hand & ~distal
+        self.extra[np.ix_(others, obj)] = grip_clearance
+        self.extra[np.ix_(obj, others)] = grip_clearance
+        self.calls = 0
+
+    def _distances(self, pairs: NDArray[np.bool_]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+        d = self.data
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        self.calls += 1
+        if d.ncon == 0:
+            return np.zeros(0), np.zeros((0, 2), dtype=np.int32)
+        geom = d.contact.geom
+        keep = pairs[geom[:, 0], geom[:, 1]]
+        g = geom[keep]
+        return d.contact.dist[keep] - self.extra[g[:, 0], g[:, 1]], g
+
+    def set_posture(self, posture: NDArray[np.float64]) -> None:
+        """Put the arm at ``posture`` and the object at its place on the table."""
+        self.data.qpos[self.qpos_adr] = posture
+        self.data.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
+
+    def min_distance(self, posture: NDArray[np.float64]) -> float:
+        """Smallest signed distance of the body to anything at ``posture`` [m] (<= margin)."""
+        self.set_posture(posture)
+        dist, _ = self._distances(self.full_pairs)
+        return float(dist.min()) if dist.size else self.margin
+
+    def closest(self, posture: NDArray[np.float64]) -> tuple[float, tuple[str, str]]:
+        """Smallest distance and the names of the geoms that meet there."""
+        self.set_posture(posture)
+        dist, geom = self._distances(self.full_pairs)
+        if not dist.size:
+            return self.margin, ("", "")
+        i = int(np.argmin(dist))
+        names = (self.model.geom(int(geom[i, 0])).name, self.model.geom(int(geom[i, 1])).name)
+        return float(dist[i]), names
+
+    def hand_min_distance(
+        self, posture: NDArray[np.float64], object_xy: NDArray[np.float64], object_yaw: float
+    ) -> float:
+        """Smallest distance of the hand to itself or to the object moved to ``object_xy``.
+
+        Used for the hand's goal (constraints 1-2): the object is placed between the pads,
+        wherever the arm happens to hold the hand.
+        """
+        d = self.data
+        d.qpos[self.qpos_adr] = posture
+        a = self.obj_adr
+        d.qpos[a : a + 2] = object_xy
+        d.qpos[a + 2] = self.home_object[2]
+        d.qpos[a + 3 : a + 7] = (np.cos(object_yaw / 2), 0.0, 0.0, np.sin(object_yaw / 2))
+        dist, _ = self._distances(self.hand_pairs)
+        return float(dist.min()) if dist.size else self.margin
+
+    def path_clear(
+        self,
+        postures: NDArray[np.float64],
+        clearance: NDArray[np.float64],
+        order: NDArray[np.int64] | None = None,
+    ) -> tuple[bool, int]:
+        """Whether every posture keeps its required clearance.
+
+        Args:
+            postures: moments of a movement [rad], shape (g, 9).
+            clearance: required distance at each moment [m], shape (g,).
+            order: the order to check the moments in (the first to fail ends the check).
+
+        Returns:
+            ``(clear, index)``: ``index`` is the first moment that failed, or -1.
+        """
+        idx = range(len(postures)) if order is None else order
+        for i in idx:
+            if self.min_distance(postures[i]) < clearance[i]:
+                return False, int(i)
+        return True, -1
+
+
+def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+
+    return copy.deepcopy(model)
+
+
+def recheck(checker: CollisionChecker, trajectory: Trajectory, samples: int) -> Clearance:
+    """Check a trajectory at ``samples`` evenly spaced moments after its start.
+
+    The planner checks g moments; this re-check (usually 10 g) shows what falls between them.
+    """
+    moments = trajectory.moments(samples)
+    best, pair, when, deepest = checker.margin, ("", ""), 1.0, 0.0
+    for i, q in enumerate(moments):
+        dist, names = checker.closest(q)
+        deepest = max(deepest, -dist)
+        if i < len(moments) - 1 and dist < best:
+            best, pair, when = dist, names, (i + 1) / samples
+    return Clearance(best, deepest, when, pair, samples)

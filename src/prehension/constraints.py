@@ -1,0 +1,215 @@
+"""Constraints, constraint hierarchies and elimination by aspects (Tversky 1972).
+
+A task is an ordered list of :class:`Constraint` objects, most important first.  Each reports,
+for a batch of candidate postures, either how far each candidate is from satisfying it (a
+*requirement*: 0 when satisfied within its tolerance) or a *cost*.  Candidates are compared
+level by level from the top: a later level only separates candidates that are equal on every
+earlier one, and remaining ties are broken by the caller's seeded generator.  That is a
+lexicographic order on the vector of level values, which :meth:`Hierarchy.select` finds
+without computing every value of every candidate: expensive levels (MuJoCo collision queries)
+are computed lazily, best candidates first, exactly as the article's self-terminating checks
+would rank them.
+
+A user writes a new task by subclassing :class:`Constraint` (see
+:class:`prehension.grasp.PointAt` for the 1995 pointing task) and listing the constraints in a
+:class:`Hierarchy`; the search (:mod:`prehension.search`) does not change.
+"""
+
+from __future__ import annotations
+
+import heapq
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+Kind = Literal["requirement", "cost"]
+
+
+class Constraint(ABC):
+    """One level of a constraint hierarchy.
+
+    Subclasses set :attr:`name`, :attr:`kind` and :attr:`expensive` and implement
+    :meth:`evaluate` over a batch of postures.
+
+    Attributes:
+        name: shown in plans and errors.
+        kind: ``"requirement"`` (values >= 0, 0 when satisfied) or ``"cost"``.
+        expensive: evaluate lazily, one posture at a time (values must then be >= 0).
+    """
+
+    name: str = "constraint"
+    kind: Kind = "requirement"
+    expensive: bool = False
+
+    @abstractmethod
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Values for postures of shape (n, 9); returns shape (n,)."""
+
+    def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each value meets the constraint (costs are always met)."""
+        if self.kind == "cost":
+            return np.ones(np.shape(values), dtype=bool)
+        return np.asarray(values <= 0.0)
+
+
+@dataclass
+class Evaluation:
+    """Level values of the candidates of one selection.
+
+    Attributes:
+        values: shape (n, levels); ``nan`` where a lazy level was not needed.
+        tiebreak: the random tie-breaking key of each candidate, shape (n,).
+    """
+
+    values: NDArray[np.float64]
+    tiebreak: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The best candidate of a selection.
+
+    Attributes:
+        index: its index among the candidates.
+        posture: the posture [rad], shape (9,).
+        values: its value at every level, shape (levels,).
+        key: the lexicographic key it won with (values, then the tie-break).
+        acceptable: whether it meets every requirement.
+    """
+
+    index: int
+    posture: NDArray[np.float64]
+    values: NDArray[np.float64]
+    key: tuple[float, ...]
+    acceptable: bool
+
+
+@dataclass
+class Hierarchy:
+    """An ordered list of constraints, most important first.
+
+    Attributes:
+        constraints: the levels.
+        expensive_calls: how many single-posture evaluations of lazy levels were made.
+    """
+
+    constraints: Sequence[Constraint]
+    expensive_calls: int = field(default=0)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.constraints)
+
+    def acceptable(self, values: NDArray[np.float64]) -> bool:
+        """Whether a full value vector meets every requirement."""
+        return all(
+            bool(c.satisfied(np.asarray(values[i]))) for i, c in enumerate(self.constraints)
+        )
+
+    def evaluate_all(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Every level for every posture, shape (n, levels) (no laziness; for tests, reports)."""
+        p = np.atleast_2d(postures)
+        cols = []
+        for c in self.constraints:
+            cols.append(np.asarray(c.evaluate(p), dtype=np.float64).reshape(len(p)))
+        self.expensive_calls += len(p) * sum(c.expensive for c in self.constraints)
+        return np.stack(cols, axis=1)
+
+    def rank(self, values: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.int64]:
+        """Order of candidates by elimination by aspects, best first (full value matrix)."""
+        tie = rng.random(len(values))
+        keys = [tie] + [values[:, i] for i in reversed(range(values.shape[1]))]
+        return np.lexsort(keys)
+
+    def select(
+        self,
+        postures: NDArray[np.float64],
+        rng: np.random.Generator,
+        bound: tuple[float, ...] | None = None,
+    ) -> Choice | None:
+        """The best candidate by elimination by aspects, computing lazy levels only as needed.
+
+        Args:
+            postures: candidates, shape (n, 9).
+            rng: breaks ties.
+            bound: only a candidate whose key is smaller than this one (a previous best) is
+                returned.
+
+        Returns:
+            The best candidate, or ``None`` if there are none or none beats ``bound``.
+        """
+        p = np.atleast_2d(postures)
+        n = len(p)
+        if n == 0:
+            return None
+        levels = len(self.constraints)
+        values = np.full((n, levels), np.nan)
+        lazy = [i for i, c in enumerate(self.constraints) if c.expensive]
+        for i, c in enumerate(self.constraints):
+            if not c.expensive:
+                values[:, i] = np.asarray(c.evaluate(p), dtype=np.float64).reshape(n)
+        tie = rng.random(n)
+        optimistic = np.where(np.isnan(values), 0.0, values)
+        cols = [optimistic[:, i] for i in range(levels)] + [tie]
+        keep = np.arange(n) if bound is None else np.flatnonzero(_lex_less(cols, bound))
+        if keep.size == 0:
+            return None
+        order = keep[np.lexsort([c[keep] for c in reversed(cols)])]
+        # Walk the candidates in optimistic order; a candidate whose lazy level turns out
+        # worse than assumed waits in a small heap until it is the best again.
+        waiting: list[tuple[tuple[float, ...], int]] = []
+        pos = 0
+        while pos < len(order) or waiting:
+            if pos < len(order):
+                j = int(order[pos])
+                key = (*optimistic[j].tolist(), float(tie[j]))
+                if waiting and waiting[0][0] < key:
+                    key, j = heapq.heappop(waiting)
+                else:
+                    pos += 1
+            else:
+                key, j = heapq.heappop(waiting)
+            if bound is not None and key >= bound:
+                return None
+            pending = [i for i in lazy if np.isnan(values[j, i])]
+            if not pending:
+                full = values[j]
+                return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
+            i = pending[0]
+            values[j, i] = float(self.constraints[i].evaluate(p[j : j + 1])[0])
+            self.expensive_calls += 1
+            optimistic[j, i] = values[j, i]
+            heapq.heappush(waiting, ((*optimistic[j].tolist(), float(tie[j])), j))
+        return None
+
+
+def _lex_less(cols: list[NDArray[np.float64]], bound: tuple[float, ...]) -> NDArray[np.bool_]:
+    """Element-wise lexicographic ``key < bound`` for keys given column by column."""
+    less = np.zeros(len(cols[0]), dtype=bool)
+    equal = np.ones(len(cols[0]), dtype=bool)
+    for col, b in zip(cols, bound):
+        less |= equal & (col < b)
+        equal &= col == b
+    return less
+
+
+class Requirement(Constraint):
+    """Convenience base for requirements: ``violation(values) = max(0, raw - tolerance)``."""
+
+    kind: Kind = "requirement"
+
+
+class Cost(Constraint):
+    """Convenience base for cost levels."""
+
+    kind: Kind = "cost"
+
+
+def as_key(values: NDArray[np.float64], tie: float) -> tuple[float, ...]:
+    """A lexicographic key from level values and a tie-break."""
+    return (*np.asarray(values, dtype=float).tolist(), float(tie))
+

@@ -1,0 +1,388 @@
+"""The grasp's constraint hierarchies (article constraints 1-7) and the pointing task.
+
+The hand's goal is found before the arm's (constraints 1-3 act on the digits, 4-6 on
+shoulder, elbow and wrist); constraint 7 is served by the via posture (:class:`MovementClear`
+and :class:`ViaCost`).  Collision levels ask MuJoCo (:mod:`prehension.collision`); the others
+use the article's planar forward kinematics (equation 2, :meth:`prehension.model.Arm.planar`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.collision import CollisionChecker
+from prehension.constraints import Constraint, Cost, Requirement
+from prehension.costs import displacement_deg, travel_cost
+from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm
+from prehension.movement import Trajectory, main_fraction, via_offset
+
+
+class HandClear(Requirement):
+    """Constraint 1: the hand at its goal neither overlaps itself nor the object.
+
+    The object is placed between the pads (its grasp axis along the pad line), wherever the
+    start posture's arm holds the hand, so only the hand's shape matters.
+
+    Args:
+        checker: MuJoCo queries for the scene.
+        arm: the arm's kinematics.
+        object_axis: direction of the object's grasp width in its own frame [rad].
+        clearance: distance the hand must keep [m] (negative: penetration allowed).
+    """
+
+    name = "hand clear of object and itself"
+    expensive = True
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        arm: Arm,
+        object_axis: float = 0.0,
+        clearance: float = 0.0005,
+    ) -> None:
+        self.checker = checker
+        self.arm = arm
+        self.axis = object_axis
+        self.clearance = clearance
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.empty(len(postures))
+        pts = self.arm.planar(postures)
+        mid = 0.5 * (pts.index_pad + pts.thumb_pad)
+        line = pts.thumb_pad - pts.index_pad
+        yaw = np.arctan2(line[:, 1], line[:, 0]) - self.axis
+        for i, q in enumerate(postures):
+            dist = self.checker.hand_min_distance(q, mid[i], float(yaw[i]))
+            out[i] = max(0.0, self.clearance - dist)
+        return out
+
+
+class ApertureMatch(Requirement):
+    """Constraint 2: the pads' distance equals the object's width, within a window.
+
+    The window is one-sided, ``[width + low, width + high]``: the pads end just clear of
+    the surface, so a grasp never starts with a pad inside the object.
+
+    Args:
+        arm: the arm's kinematics.
+        width: the object's grasp width [m].
+        low, high: the allowed excess [m].
+    """
+
+    name = "aperture equals object width"
+
+    def __init__(self, arm: Arm, width: float, low: float = 0.001, high: float = 0.004) -> None:
+        self.arm, self.width, self.low, self.high = arm, width, low, high
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        excess = self.arm.aperture(postures) - self.width
+        return np.maximum(0.0, np.maximum(self.low - excess, excess - self.high))
+
+
+class TravelCost(Cost):
+    """Constraints 3 and 6: travel cost (eqs. 3-6) of some joints from the start posture.
+
+    Args:
+        joints: Table 1 indices of the joints that count.
+        start: start posture [rad], shape (9,).
+        expense: expense factors of all nine joints, shape (9,).
+        instructed_time: the common time [time units], or ``None`` for eq. 6's optimum.
+        name: shown in reports.
+    """
+
+    def __init__(
+        self,
+        joints: Sequence[int],
+        start: NDArray[np.float64],
+        expense: NDArray[np.float64],
+        instructed_time: float | None,
+        name: str = "travel cost",
+    ) -> None:
+        self.joints = np.asarray(joints)
+        self.start = np.asarray(start)[self.joints]
+        self.k = np.asarray(expense)[self.joints]
+        self.time = instructed_time
+        self.name = name
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        alpha = displacement_deg(postures[:, self.joints], self.start)
+        return travel_cost(alpha, self.k, self.time)
+
+
+class BodyClear(Requirement):
+    """Constraint 4: the whole body at its goal overlaps nothing (obstacles, object, itself).
+
+    Args:
+        checker: MuJoCo queries for the scene.
+        clearance: distance the body must keep [m] (negative: penetration allowed).
+    """
+
+    name = "body clear at goal"
+    expensive = True
+
+    def __init__(self, checker: CollisionChecker, clearance: float = 0.0005) -> None:
+        self.checker = checker
+        self.clearance = clearance
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([max(0.0, self.clearance - self.checker.min_distance(q)) for q in postures])
+
+
+class GraspOnTarget(Requirement):
+    """Constraint 5: the wrist placed so the pads' midpoint lands on the object's centre.
+
+    Args:
+        arm: the arm's kinematics.
+        centre: the object's centre (x, y) [m].
+        tolerance: allowed distance [m].
+    """
+
+    name = "grasp point on object centre"
+
+    def __init__(self, arm: Arm, centre: NDArray[np.float64], tolerance: float = 0.002) -> None:
+        self.arm, self.centre, self.tolerance = arm, np.asarray(centre), tolerance
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        err = np.linalg.norm(self.arm.grasp_point(postures) - self.centre, axis=-1)
+        return np.maximum(0.0, err - self.tolerance)
+
+
+class PointAt(Requirement):
+    """The 1995 pointing task's requirement: bring a named contact point to a target.
+
+    Args:
+        arm: the arm's kinematics.
+        point: one of ``wrist``, ``index_tip``, ``thumb_tip``, ``index_pad``, ``thumb_pad``.
+        target: (x, y) [m].
+        tolerance: [m].
+    """
+
+    POINTS = ("wrist", "index_tip", "thumb_tip", "index_pad", "thumb_pad")
+    name = "contact point on target"
+
+    def __init__(
+        self, arm: Arm, point: str, target: NDArray[np.float64], tolerance: float = 0.005
+    ) -> None:
+        from prehension.errors import InvalidInputError
+
+        if point not in self.POINTS:
+            raise InvalidInputError("point", f"must be one of {list(self.POINTS)}, got {point!r}")
+        self.arm, self.point, self.target, self.tolerance = arm, point, np.asarray(target), tolerance
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        xy = getattr(self.arm.planar(postures), self.point)
+        return np.maximum(0.0, np.linalg.norm(xy - self.target, axis=-1) - self.tolerance)
+
+
+class MovementClear(Requirement):
+    """Constraint 7 / via level (a): the compound movement is clear at g evenly spaced moments.
+
+    A candidate via posture is judged by the movement start -> goal plus start -> via ->
+    start (eq. 16).  At each moment the body must keep a clearance of half the largest
+    displacement of any joint or tip since the previous moment (so that the movement between
+    moments cannot sweep into anything), never less than 0.  The moment that failed last is
+    checked first next time.
+
+    Args:
+        checker: MuJoCo queries for the scene.
+        arm: the arm's kinematics.
+        start, goal: postures [rad], shape (9,).
+        moments: g, the number of moments checked.
+        max_clearance: cap on the required clearance [m].
+    """
+
+    name = "movement clear"
+    expensive = True
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        arm: Arm,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        moments: int,
+        max_clearance: float = 0.005,
+    ) -> None:
+        self.checker, self.arm = checker, arm
+        self.start, self.goal = np.asarray(start), np.asarray(goal)
+        self.u = np.arange(1, moments + 1) / moments
+        self.main = main_fraction(self.u)[0]
+        self.via = via_offset(self.u)[0]
+        self.max_clearance = max_clearance
+        self.killer = moments - 1
+        self.order = _coarse_to_fine(moments)
+        self.moments_checked = 0
+
+    def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The g moments of the compound movement through ``via``, shape (g, 9)."""
+        return np.asarray(
+            self.start
+            + (self.goal - self.start) * self.main[:, None]
+            + (via - self.start) * self.via[:, None]
+        )
+
+    def clearance(self, moments: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Required clearance at each moment [m], shape (g,).
+
+        Half of a bound on how far any point of the body moves since the previous moment:
+        each joint's angular step times the reach of everything distal to it.
+        """
+        steps = np.abs(np.diff(np.vstack((self.start[None, :], moments)), axis=0))
+        return np.asarray(np.minimum(0.5 * steps @ self.arm.distal_reach, self.max_clearance))
+
+    def exact_clearance(self, moments: NDArray[np.float64], i: int) -> float:
+        """Required clearance at moment ``i`` from the chain's actual motion [m].
+
+        Half the largest displacement of any joint, tip or pad since the previous moment,
+        plus the thickest capsule's radius times the largest segment rotation.
+        """
+        prev = self.start if i == 0 else moments[i - 1]
+        pair = np.vstack((prev[None, :], moments[i][None, :]))
+        pts = self.arm.planar(pair)
+        chain = np.concatenate((pts.joints, pts.index_pad[:, None], pts.thumb_pad[:, None]), axis=1)
+        move = float(np.linalg.norm(chain[1] - chain[0], axis=-1).max())
+        turn = float(np.abs(np.cumsum(pair[1] - pair[0])).max())
+        return min(0.5 * (move + 0.04 * turn), self.max_clearance)
+
+    def violation(self, via: NDArray[np.float64]) -> float:
+        """0 when the movement through ``via`` is clear, else how badly the first failure fails.
+
+        The moments are checked from the one that failed last, then coarse to fine; the first
+        failing moment ends the check, and its shortfall in clearance [m] (plus 1 mm, so that
+        any failure counts) is the value.  Ranking failing vias by it makes the search prefer
+        movements that collide less.  A moment is first held to a cheap, conservative bound on
+        the motion since the previous moment (:meth:`clearance`), and only when it fails that
+        to the chain's actual motion (:meth:`exact_clearance`).
+        """
+        moments = self.postures(via)
+        need = self.clearance(moments)
+        order = np.concatenate(([self.killer], self.order[self.order != self.killer]))
+        for n, i in enumerate(order, start=1):
+            dist = self.checker.min_distance(moments[i])
+            if dist < need[i]:
+                exact = self.exact_clearance(moments, int(i))
+                if dist >= exact:
+                    continue
+                self.killer = int(i)
+                self.moments_checked += n
+                return float(exact - dist + 0.001)
+        self.moments_checked += len(order)
+        return 0.0
+
+    def check(self, via: NDArray[np.float64]) -> bool:
+        """Whether the movement through ``via`` is clear at every moment."""
+        return self.violation(via) == 0.0
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([self.violation(v) for v in postures])
+
+
+class ViaCost(Cost):
+    """Via level (b): the back-and-forth as cheap as possible (eqs. 3-5, there and back).
+
+    Args:
+        start: start posture [rad], shape (9,).
+        expense: expense factors, shape (9,).
+        time: the common movement time of the main movement [time units].
+    """
+
+    name = "via travel cost"
+
+    def __init__(self, start: NDArray[np.float64], expense: NDArray[np.float64], time: float) -> None:
+        self.start, self.k, self.time = np.asarray(start), np.asarray(expense), time
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        alpha = displacement_deg(postures, self.start)
+        return np.asarray(2.0 * travel_cost(alpha, self.k, self.time))
+
+
+def _coarse_to_fine(n: int) -> np.ndarray:
+    """Indices 0..n-1 ordered coarse to fine (halving strides), ending with the rest."""
+    seen: list[int] = []
+    mark = np.zeros(n, dtype=bool)
+    stride = 1 << max(0, (n - 1).bit_length())
+    while stride >= 1:
+        for i in range(stride - 1, n, stride):
+            if not mark[i]:
+                mark[i] = True
+                seen.append(i)
+        stride //= 2
+    return np.array(seen, dtype=np.int64)
+
+
+def trajectory_moments(trajectory: Trajectory, count: int) -> NDArray[np.float64]:
+    """``count`` evenly spaced moments after the start of a trajectory, shape (count, 9)."""
+    return trajectory.moments(count)
+
+
+__all__ = [
+    "ApertureMatch",
+    "BodyClear",
+    "Constraint",
+    "GraspOnTarget",
+    "HandClear",
+    "MovementClear",
+    "PointAt",
+    "TravelCost",
+    "ViaCost",
+]
+
+
+#: Near the end of the compound movement the via offset sin^3 and the main movement's
+#: remainder (2/3)(pi - t)^3 / pi shrink at the same rate; their ratio tends to 3 pi / 2.
+END_RATIO = 1.5 * np.pi
+
+
+def approach_vias(
+    arm: Arm,
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    backoffs: Sequence[float] = (0.02, 0.04, 0.07),
+    openings: Sequence[float] = (0.01, 0.02, 0.035),
+) -> NDArray[np.float64]:
+    """Via postures that make the hand's final approach a straight, open-handed one.
+
+    Near its end the compound movement approaches the goal along
+    ``-(goal - start) + (3 pi / 2)(via - start)`` in joint space.  Choosing that direction as
+    ``w``, a joint-space motion that backs the grasp point out along the hand's axis by
+    ``backoff`` [m] (hand orientation kept) while opening the aperture by ``opening`` [m],
+    gives ``via = start + (goal - start + w) / (3 pi / 2)``: the hand comes in along its own
+    axis with the fingers wider than the object, the way people grasp.  These are candidates
+    for via retrieval, judged by the via hierarchy like any stored via.
+
+    Returns:
+        Candidate vias within the joint limits, shape (len(backoffs) * len(openings), 9).
+    """
+    eps = 1e-6
+    arm_j = list(ARM_JOINTS)
+    fing_j = list(FINGER_JOINTS)
+    pts = arm.planar(goal)
+    heading = np.array([np.cos(pts.hand_angle), np.sin(pts.hand_angle)])
+    # Arm: d(grasp point) = -heading per metre, d(hand angle) = 0.
+    jac = np.empty((3, 3))
+    base = arm.grasp_point(goal)
+    for c, j in enumerate(arm_j):
+        dq = goal.copy()
+        dq[j] += eps
+        jac[:2, c] = (arm.grasp_point(dq) - base) / eps
+        jac[2, c] = 1.0
+    w_arm = np.linalg.lstsq(jac, np.array([-heading[0], -heading[1], 0.0]), rcond=None)[0]
+    # Fingers: along the aperture's gradient, per metre of opening.
+    grad = np.empty(len(fing_j))
+    a0 = float(arm.aperture(goal))
+    for c, j in enumerate(fing_j):
+        dq = goal.copy()
+        dq[j] += eps
+        grad[c] = (float(arm.aperture(dq)) - a0) / eps
+    w_f = grad / max(float(grad @ grad), 1e-12)
+    out = []
+    for b in backoffs:
+        for o in openings:
+            w = np.zeros(9)
+            w[arm_j] = b * w_arm
+            w[fing_j] = o * w_f
+            out.append(arm.clip(start + (goal - start + w) / END_RATIO))
+    return np.array(out)

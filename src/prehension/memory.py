@@ -1,0 +1,116 @@
+"""Posture memory: the last m goal postures (article: m = 200), saved and loaded atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections import deque
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension import validation as v
+from prehension.errors import MemoryFileError
+from prehension.model import JOINT_NAMES
+
+_FORMAT = "prehension-posture-memory"
+_VERSION = 1
+
+
+class PostureMemory:
+    """A store of the last ``capacity`` goal postures.
+
+    Args:
+        capacity: how many postures are kept (the article's m), 1 .. 100000.
+        postures: initial postures [rad], shape (k, 9); only the last ``capacity`` are kept.
+    """
+
+    def __init__(self, capacity: int = 200, postures: Iterable[NDArray[np.float64]] = ()) -> None:
+        self.capacity = v.integer("memory", capacity, 1, 100_000)
+        self._store: deque[NDArray[np.float64]] = deque(maxlen=self.capacity)
+        for p in postures:
+            self.add(p)
+
+    @classmethod
+    def seeded(
+        cls,
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        rng: np.random.Generator,
+        capacity: int = 200,
+        count: int | None = None,
+    ) -> PostureMemory:
+        """A store filled with ``count`` (default ``capacity``) random postures within limits."""
+        n = capacity if count is None else v.integer("count", count, 0, capacity)
+        draws = rng.uniform(lower, upper, size=(n, len(lower)))
+        return cls(capacity, draws)
+
+    def add(self, posture: NDArray[np.float64]) -> None:
+        """Store a goal posture (the oldest is forgotten when the store is full)."""
+        p = v.vector("posture", posture, len(JOINT_NAMES)).copy()
+        p.setflags(write=False)
+        self._store.append(p)
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def array(self) -> NDArray[np.float64]:
+        """Stored postures, oldest first, shape (k, 9)."""
+        if not self._store:
+            return np.zeros((0, len(JOINT_NAMES)))
+        return np.stack(list(self._store))
+
+    def save(self, path: str | Path) -> Path:
+        """Write the store to a JSON file atomically (temporary name, then rename)."""
+        path = Path(path)
+        doc = {
+            "format": _FORMAT,
+            "version": _VERSION,
+            "joint_names": list(JOINT_NAMES),
+            "capacity": self.capacity,
+            "postures_rad": self.array().tolist(),
+        }
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w") as f:
+                json.dump(doc, f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> PostureMemory:
+        """Read a store written by :meth:`save`.
+
+        Raises:
+            MemoryFileError: the file is missing, not JSON, or made for other joints.
+        """
+        path = Path(path)
+        try:
+            doc = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise MemoryFileError(f"posture memory file not found: {path}") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise MemoryFileError(f"posture memory file {path} is corrupt: {exc}") from None
+        if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
+            raise MemoryFileError(f"{path} is not a prehension posture memory file")
+        if doc.get("joint_names") != list(JOINT_NAMES):
+            raise MemoryFileError(
+                f"{path} was saved for joints {doc.get('joint_names')}, expected {list(JOINT_NAMES)}"
+            )
+        try:
+            arr = np.asarray(doc["postures_rad"], dtype=np.float64).reshape(-1, len(JOINT_NAMES))
+            capacity = int(doc["capacity"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise MemoryFileError(f"posture memory file {path} is corrupt: {exc}") from None
+        if not np.all(np.isfinite(arr)):
+            raise MemoryFileError(f"posture memory file {path} holds non-finite angles")
+        return cls(capacity, arr)

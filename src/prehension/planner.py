@@ -1,0 +1,416 @@
+"""The 2001 model behind one call: the hand's goal, the arm's goal, then the via posture.
+
+A :class:`Planner` is a practising person: it keeps its posture memory and its deadlines
+across trials.  Each :meth:`Planner.plan` call runs
+
+1. the hand's subproblem (constraints 1-3) over the finger joints: best-instance retrieval
+   over every stored posture, then diffusion 'til the deadline;
+2. the arm's subproblem (constraints 4-6) over shoulder, elbow and wrist, likewise, with the
+   hand's shape fixed; optionally a sub-grain refinement (see :class:`PlannerParams`);
+3. the via posture (constraint 7): if the straight joint-space movement is clear at g
+   moments the via is the start; otherwise diffusion around the most promising via posture
+   for the cheapest back-and-forth that makes the compound movement clear.
+
+The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
+``feasible=False``, its best attempt and the first constraint it could not meet.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension import validation as v
+from prehension.collision import Clearance, CollisionChecker, recheck
+from prehension.constraints import Choice, Hierarchy
+from prehension.costs import common_time, displacement_deg, travel_cost
+from prehension.grasp import (
+    ApertureMatch,
+    BodyClear,
+    GraspOnTarget,
+    HandClear,
+    MovementClear,
+    TravelCost,
+    ViaCost,
+    approach_vias,
+)
+from prehension.memory import PostureMemory
+from prehension.model import ARM_JOINTS, FINGER_JOINTS, JOINT_NAMES
+from prehension.movement import SECONDS_PER_UNIT, Trajectory
+from prehension.scene import Scene
+from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
+
+#: Table 1 expense factors used by default: 1.0 for every joint (the arm's middle value).
+DEFAULT_EXPENSE: tuple[float, ...] = (1.0,) * 9
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Parameters of the 2001 model (defaults: the article's Table 1).
+
+    Attributes:
+        grain: 1/g, the lattice step as a fraction of each joint's range, in (0, 0.5].
+        deadline: initial deadline d [search cycles], in [0, g].
+        memory: m, how many goal postures are kept, in [1, 100000].
+        instructed_time: the common movement time [time units]; ``None`` uses eq. 6.
+        expense: expense factors k of the nine joints (Table 1 order), each in (0, 100].
+        seconds_per_unit: physical length of one time unit [s].
+        shell_budget: most postures evaluated per shell (larger shells are sampled).
+        coupled: couple index proximal+distal and thumb proximal+distal.
+        aperture_margin: allowed excess of the aperture over the object width, (low, high) [m].
+        grasp_tolerance: allowed distance of the pads' midpoint from the object centre [m].
+        refine: after the lattice search, move the arm joints off the lattice (least
+            expense-weighted change) to put the grasp point exactly on the object centre.
+        via_moments: moments checked along the movement; ``None`` uses g (the article).
+        goal_clearance: distance the body keeps from everything at the goal [m]; the pads
+            end this close to the object, the grip closes them in the physics replay.
+        via_rounds: when no clear movement is found by the deadline, diffuse again around the
+            least colliding via found, up to this many rounds in all (1: the article's single
+            diffusion).
+    """
+
+    grain: float = 0.01
+    deadline: int = 15
+    memory: int = 200
+    instructed_time: float | None = 100.0
+    expense: tuple[float, ...] = DEFAULT_EXPENSE
+    seconds_per_unit: float = SECONDS_PER_UNIT
+    shell_budget: int = 1024
+    coupled: bool = False
+    aperture_margin: tuple[float, float] = (0.001, 0.004)
+    grasp_tolerance: float = 0.002
+    refine: bool = True
+    via_moments: int | None = None
+    via_rounds: int = 6
+    goal_clearance: float = 0.0005
+
+    def __post_init__(self) -> None:
+        v.in_range("grain", self.grain, 0.0, 0.5, low_open=True)
+        v.integer("deadline", self.deadline, 0, self.g)
+        v.integer("memory", self.memory, 1, 100_000)
+        if self.instructed_time is not None:
+            v.in_range("instructed_time", self.instructed_time, 0.0, 1e6, unit="time units", low_open=True)
+        k = v.vector("expense", self.expense, len(JOINT_NAMES))
+        for i, x in enumerate(k):
+            v.in_range(f"expense[{i}] ({JOINT_NAMES[i]})", x, 0.0, 100.0, low_open=True)
+        object.__setattr__(self, "expense", tuple(float(x) for x in k))
+        v.positive("seconds_per_unit", self.seconds_per_unit, unit="s")
+        v.integer("shell_budget", self.shell_budget, 1, 10_000_000)
+        lo, hi = (v.finite(f"aperture_margin[{i}]", x) for i, x in enumerate(self.aperture_margin))
+        if not 0.0 <= lo <= hi <= 0.05:
+            raise v.InvalidInputError(
+                "aperture_margin", f"must satisfy 0 <= low <= high <= 0.05 m, got ({lo}, {hi})"
+            )
+        v.in_range("grasp_tolerance", self.grasp_tolerance, 0.0, 0.05, unit="m", low_open=True)
+        v.integer("via_rounds", self.via_rounds, 1, 1000)
+        v.in_range("goal_clearance", self.goal_clearance, -0.005, 0.01, unit="m")
+        if self.via_moments is not None:
+            v.integer("via_moments", self.via_moments, 1, 100_000)
+
+    @property
+    def g(self) -> int:
+        """Number of subdivisions of each joint's range."""
+        return max(1, int(round(1.0 / self.grain)))
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One planned grasp.
+
+    Attributes:
+        feasible: whether every requirement was met and the movement is clear.
+        reason: why not, naming the first constraint that failed ("" when feasible).
+        start, goal, via: postures [rad], shape (9,), Table 1 order.
+        trajectory: the compound movement.
+        movement_time: the common movement time [time units].
+        levels: each constraint's name and the goal's value, hand then arm then via levels.
+        goal_source: ``"retrieval"`` or ``"shell k"`` for the hand and the arm.
+        via_source: ``"start"`` (no detour), ``"retrieval"`` or ``"shell k"``.
+        deadline_before, deadline_after: goal deadline around this trial.
+        via_deadline_before, via_deadline_after: via deadline around this trial.
+        postures_evaluated: goal and via candidates ranked.
+        collision_queries: MuJoCo collision queries made.
+        moments_checked: g, the moments checked along the movement.
+        via_cycles: shells the via search visited.
+        via_postures_evaluated: via candidates ranked.
+        min_distance: smallest clearance along the movement before the final moment, on
+            the planner's own moments [m].
+        travel_cost: travel cost of the goal from the start (eqs. 3-6).
+        planning_s: wall time [s].
+        refined: whether the arm goal was moved off the lattice.
+    """
+
+    feasible: bool
+    reason: str
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    via: NDArray[np.float64]
+    trajectory: Trajectory
+    movement_time: float
+    levels: tuple[tuple[str, float], ...]
+    goal_source: tuple[str, str]
+    via_source: str
+    deadline_before: int
+    deadline_after: int
+    via_deadline_before: int
+    via_deadline_after: int
+    postures_evaluated: int
+    collision_queries: int
+    moments_checked: int
+    via_cycles: int
+    via_postures_evaluated: int
+    min_distance: float
+    travel_cost: float
+    planning_s: float
+    refined: bool = False
+    diagnostics: dict[str, float] = field(default_factory=dict)
+
+
+class Planner:
+    """The posture-based planner, with memory and deadlines that persist across trials.
+
+    Args:
+        params: model parameters.
+        rng: the seeded generator behind every random choice (memory seeding, shell samples,
+            ties).
+        memory: an initial posture memory; default ``params.memory`` random postures.
+    """
+
+    def __init__(
+        self,
+        params: PlannerParams | None = None,
+        rng: np.random.Generator | None = None,
+        memory: PostureMemory | None = None,
+    ) -> None:
+        self.params = params or PlannerParams()
+        if rng is None:
+            raise v.InvalidInputError("rng", "pass a seeded numpy.random.Generator")
+        self.rng = rng
+        self._memory = memory
+        self.via_memory: PostureMemory | None = None
+        self.deadline = self.params.deadline
+        self.via_deadline = self.params.deadline
+        self._checkers: dict[int, CollisionChecker] = {}
+
+    @property
+    def memory(self) -> PostureMemory | None:
+        """The goal posture store (created on the first plan)."""
+        return self._memory
+
+    def _ensure_memory(self, scene: Scene) -> PostureMemory:
+        if self._memory is None:
+            arm = scene.arm
+            self._memory = PostureMemory.seeded(arm.lower, arm.upper, self.rng, self.params.memory)
+        return self._memory
+
+    def checker(self, scene: Scene) -> CollisionChecker:
+        """The collision checker of ``scene`` (kept while the planner plans in it)."""
+        c = self._checkers.get(id(scene))
+        if c is None or c.scene is not scene:
+            c = CollisionChecker(scene)
+            self._checkers = {id(scene): c}
+        return c
+
+    def plan(self, scene: Scene, start: NDArray[np.float64] | None = None) -> Plan:
+        """Plan a grasp of ``scene``'s object from ``start`` (default: the scene's start)."""
+        t0 = time.perf_counter()
+        p = self.params
+        arm = scene.arm
+        q0 = scene.start if start is None else v.vector("start", start, 9)
+        k = np.asarray(p.expense)
+        checker = self.checker(scene)
+        calls0 = checker.calls
+        memory = self._ensure_memory(scene)
+        stored = memory.array()
+        step = p.grain * arm.span
+        g = p.g
+        deadline_before, via_deadline_before = self.deadline, self.via_deadline
+
+        # 1-3: the hand.
+        hand = Hierarchy(
+            [
+                HandClear(checker, arm, scene.target.axis, p.goal_clearance),
+                ApertureMatch(arm, scene.target.width, *p.aperture_margin),
+                TravelCost(FINGER_JOINTS, q0, k, p.instructed_time, "finger travel cost"),
+            ]
+        )
+        cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
+        cands[1:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
+        hand_out = diffuse(
+            hand, retrieve(hand, cands, self.rng), FINGER_JOINTS, step, arm.lower, arm.upper,
+            self.deadline, self.rng, p.shell_budget, p.coupled, retrieved=len(cands),
+        )
+        fingers = hand_out.choice.posture[list(FINGER_JOINTS)]
+
+        # 4-6: the arm, with the hand's shape fixed.
+        arm_h = Hierarchy(
+            [
+                BodyClear(checker, p.goal_clearance),
+                GraspOnTarget(arm, scene.target.centre, p.grasp_tolerance),
+                TravelCost(ARM_JOINTS, q0, k, p.instructed_time, "arm travel cost"),
+            ]
+        )
+        cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
+        cands[1:, ARM_JOINTS] = stored[:, ARM_JOINTS]
+        cands[:, FINGER_JOINTS] = fingers
+        arm_out = diffuse(
+            arm_h, retrieve(arm_h, cands, self.rng), ARM_JOINTS, step, arm.lower, arm.upper,
+            self.deadline, self.rng, p.shell_budget, False, retrieved=len(cands),
+        )
+        goal_choice = arm_out.choice
+        goal = goal_choice.posture.copy()
+        refined = False
+        if p.refine:
+            better = _refine_arm(arm, goal, scene.target.centre, k)
+            if better is not None:
+                vals = arm_h.evaluate_all(better[None, :])[0]
+                if arm_h.acceptable(vals):
+                    goal, refined = better, True
+                    goal_choice = Choice(goal_choice.index, goal, vals, goal_choice.key, True)
+        hand_ok = hand_out.choice.acceptable
+        arm_ok = goal_choice.acceptable
+        found_at_deadline = max(hand_out.shell, arm_out.shell)
+        self.deadline = next_deadline(self.deadline, found_at_deadline, hand_ok and arm_ok, g)
+
+        # Movement time: instructed, or eq. 6 over all joints.
+        alpha = displacement_deg(goal, q0)
+        T = float(p.instructed_time) if p.instructed_time is not None else float(common_time(alpha, k))
+        T = max(T, 1e-6)
+
+        # 7: the via posture.
+        moments = p.via_moments or g
+        clear = MovementClear(checker, arm, q0, goal, moments)
+        via_h = Hierarchy([clear, ViaCost(q0, k, T)])
+        via, via_source, via_cycles, via_eval = q0.copy(), "start", 0, 1
+        via_ok = clear.check(q0)
+        if not via_ok:
+            if self.via_memory is None:
+                self.via_memory = PostureMemory(p.memory)
+            vstore = self.via_memory.array()
+            vcands = np.vstack((q0[None, :], approach_vias(arm, q0, goal), vstore))
+            best_via = retrieve(via_h, vcands, self.rng)
+            via_out = diffuse(
+                via_h, best_via, range(9), step, arm.lower, arm.upper, self.via_deadline,
+                self.rng, p.shell_budget, p.coupled, retrieved=len(vcands),
+            )
+            rounds, evaluated_so_far = 1, via_out.evaluated
+            while not via_out.choice.acceptable and rounds < p.via_rounds:
+                # Re-plan from the least colliding via found so far (see PlannerParams).
+                via_out = diffuse(
+                    via_h, via_out.choice, range(9), step, arm.lower, arm.upper,
+                    self.via_deadline, self.rng, p.shell_budget, p.coupled,
+                )
+                rounds += 1
+                evaluated_so_far += via_out.evaluated
+            via_out = SearchOutcome(via_out.choice, via_out.shell, evaluated_so_far, via_out.deadline)
+            via = via_out.choice.posture.copy()
+            via_ok = via_out.choice.acceptable
+            via_cycles, via_eval = via_out.deadline * rounds, via_out.evaluated
+            if via_out.shell == 0:
+                retrieved_start = np.array_equal(via, q0)
+                via_source = "start" if retrieved_start else "retrieval"
+            else:
+                via_source = f"shell {via_out.shell}"
+            self.via_deadline = next_deadline(self.via_deadline, via_out.shell, via_ok, g)
+            if via_ok:
+                self.via_memory.add(via)
+        else:
+            self.via_deadline = next_deadline(self.via_deadline, 0, True, g)
+
+        traj = Trajectory(q0, goal, via, T, p.seconds_per_unit)
+        min_dist = _min_distance(checker, clear.postures(via)[:-1])
+
+        reason = ""
+        hand_names = [c.name for c in hand.constraints]
+        arm_names = [c.name for c in arm_h.constraints]
+        if not hand_ok:
+            reason = _first_failed(hand, hand_out.choice.values, "hand")
+        elif not arm_ok:
+            reason = _first_failed(arm_h, goal_choice.values, "arm")
+        elif not via_ok:
+            reason = "movement clear: every candidate via posture's movement collides"
+        feasible = not reason
+        if feasible:
+            memory.add(goal)
+        levels = tuple(zip(hand_names, hand_out.choice.values.tolist())) + tuple(
+            zip(arm_names, goal_choice.values.tolist())
+        ) + (("movement clear", 0.0 if via_ok else 1.0),)
+        evaluated = hand_out.evaluated + arm_out.evaluated + via_eval
+        return Plan(
+            feasible=feasible,
+            reason=reason,
+            start=q0.copy(),
+            goal=goal,
+            via=via,
+            trajectory=traj,
+            movement_time=T,
+            levels=levels,
+            goal_source=(_source(hand_out.shell), _source(arm_out.shell)),
+            via_source=via_source,
+            deadline_before=deadline_before,
+            deadline_after=self.deadline,
+            via_deadline_before=via_deadline_before,
+            via_deadline_after=self.via_deadline,
+            postures_evaluated=evaluated,
+            collision_queries=checker.calls - calls0,
+            moments_checked=moments,
+            via_cycles=via_cycles,
+            via_postures_evaluated=via_eval,
+            min_distance=min_dist,
+            travel_cost=float(travel_cost(alpha, k, p.instructed_time)),
+            planning_s=time.perf_counter() - t0,
+            refined=refined,
+        )
+
+    def recheck(self, scene: Scene, plan: Plan, factor: int = 10) -> Clearance:
+        """Dense re-check of a plan's movement, ``factor`` times finer than the planner's."""
+        return recheck(self.checker(scene), plan.trajectory, factor * plan.moments_checked)
+
+
+def _source(shell: int) -> str:
+    return "retrieval" if shell == 0 else f"shell {shell}"
+
+
+def _first_failed(h: Hierarchy, values: NDArray[np.float64], part: str) -> str:
+    for c, val in zip(h.constraints, values):
+        if not bool(c.satisfied(np.asarray(val))):
+            unit = " m" if c.kind == "requirement" else ""
+            return f"{part}: {c.name} not met (off by {float(val):.4g}{unit})"
+    return f"{part}: no acceptable posture"
+
+
+def _min_distance(checker: CollisionChecker, postures: NDArray[np.float64]) -> float:
+    if len(postures) == 0:
+        return checker.margin
+    return float(min(checker.min_distance(q) for q in postures))
+
+
+def _refine_arm(
+    arm, goal: NDArray[np.float64], centre: NDArray[np.float64], k: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """Gauss-Newton on shoulder, elbow, wrist: grasp point onto ``centre``, least weighted move.
+
+    Solves the 2 x 3 linearised problem with expense-weighted minimum norm; a few steps.
+    Returns ``None`` when it leaves the joint limits or does not converge to 0.1 mm.
+    """
+    q = goal.copy()
+    w = 1.0 / np.asarray(k)[list(ARM_JOINTS)]
+    eps = 1e-6
+    for _ in range(8):
+        err = centre - arm.grasp_point(q)
+        if np.linalg.norm(err) < 1e-5:
+            break
+        J = np.empty((2, 3))
+        for c, j in enumerate(ARM_JOINTS):
+            dq = q.copy()
+            dq[j] += eps
+            J[:, c] = (arm.grasp_point(dq) - arm.grasp_point(q)) / eps
+        Jw = J * w
+        step = w * (Jw.T @ np.linalg.solve(Jw @ Jw.T + 1e-12 * np.eye(2), err))
+        q[list(ARM_JOINTS)] += step
+    if np.linalg.norm(centre - arm.grasp_point(q)) > 1e-4 or not bool(arm.in_limits(q)):
+        return None
+    return q

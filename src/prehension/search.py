@@ -1,0 +1,159 @@
+"""Instance retrieval, diffusion 'til a deadline, and the dynamic deadline (article Fig. 2).
+
+The posture lattice has a step of ``grain`` (1/g) of each joint's range of motion.  Shell
+``k`` around a centre holds the lattice postures at Chebyshev distance ``k``: every joint moves
+at most ``k`` steps and at least one exactly ``k``.  Shell 0 is the centre itself, the most
+promising stored posture found by instance retrieval.  Diffusion visits shells 1, 2, ... up to
+the deadline ``d`` and keeps the best posture by the constraint hierarchy.
+
+Sampling rule (the article enumerates every shell, which is impossible for six or nine joints):
+a shell with at most ``budget`` postures is enumerated; a larger one is sampled with
+``budget`` draws, each choosing one moving dimension and a sign uniformly to sit on the shell's
+face (offset exactly +-k) and every other dimension uniformly in [-k, k].  Draws are lattice
+postures, so duplicates are possible and counted; postures outside the joint limits are
+dropped.  With coupling, index proximal+distal and thumb proximal+distal share one offset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.constraints import Choice, Hierarchy
+
+#: Coupled pairs of joints (indices in Table 1 order): index proximal+distal, thumb
+#: proximal+distal.
+COUPLED_PAIRS: tuple[tuple[int, int], ...] = ((5, 6), (7, 8))
+
+
+def lattice_dims(active: Sequence[int], coupled: bool) -> list[list[int]]:
+    """Groups of joints that move together: one group per search dimension."""
+    groups: list[list[int]] = [[j] for j in active]
+    if coupled:
+        for a, b in COUPLED_PAIRS:
+            ga = next((g for g in groups if a in g), None)
+            gb = next((g for g in groups if b in g), None)
+            if ga is not None and gb is not None and ga is not gb:
+                ga.extend(gb)
+                groups.remove(gb)
+    return groups
+
+
+def shell_size(k: int, n: int) -> int:
+    """Number of lattice points at Chebyshev distance exactly ``k`` in ``n`` dimensions."""
+    if k == 0:
+        return 1
+    return (2 * k + 1) ** n - (2 * k - 1) ** n
+
+
+def shell_offsets(k: int, n: int, budget: int, rng: np.random.Generator) -> NDArray[np.int64]:
+    """Integer offsets of shell ``k``, shape (m, n): all of them, or ``budget`` samples."""
+    if k == 0:
+        return np.zeros((1, n), dtype=np.int64)
+    if shell_size(k, n) <= budget:
+        axes = np.arange(-k, k + 1)
+        grid = np.stack(np.meshgrid(*([axes] * n), indexing="ij"), axis=-1).reshape(-1, n)
+        return grid[np.abs(grid).max(axis=1) == k]
+    out = rng.integers(-k, k + 1, size=(budget, n))
+    face = rng.integers(0, n, size=budget)
+    sign = np.where(rng.random(budget) < 0.5, -k, k)
+    out[np.arange(budget), face] = sign
+    return out
+
+
+def shell(
+    centre: NDArray[np.float64],
+    k: int,
+    groups: list[list[int]],
+    step: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    budget: int,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    """Postures of shell ``k`` around ``centre`` within the joint limits, shape (m, 9)."""
+    offsets = shell_offsets(k, len(groups), budget, rng)
+    post = np.repeat(centre[None, :], len(offsets), axis=0)
+    for dim, group in enumerate(groups):
+        for j in group:
+            post[:, j] += offsets[:, dim] * step[j]
+    ok = np.all((post >= lower - 1e-12) & (post <= upper + 1e-12), axis=1)
+    return post[ok]
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What one diffusion found.
+
+    Attributes:
+        choice: the best posture and its level values.
+        shell: where it was found (0: the retrieved instance itself).
+        evaluated: candidate postures ranked (retrieval plus generated).
+        deadline: the deadline the search ran to.
+    """
+
+    choice: Choice
+    shell: int
+    evaluated: int
+    deadline: int
+
+
+def retrieve(
+    hierarchy: Hierarchy, candidates: NDArray[np.float64], rng: np.random.Generator
+) -> Choice:
+    """Best-instance retrieval: every candidate is judged; the best is the most promising."""
+    choice = hierarchy.select(candidates, rng)
+    if choice is None:  # pragma: no cover - only for an empty store, which callers prevent
+        raise ValueError("no candidates to retrieve from")
+    return choice
+
+
+def diffuse(
+    hierarchy: Hierarchy,
+    start: Choice,
+    active: Sequence[int],
+    step: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    deadline: int,
+    rng: np.random.Generator,
+    budget: int,
+    coupled: bool = False,
+    retrieved: int = 0,
+) -> SearchOutcome:
+    """Diffusion 'til a deadline around the most promising posture ``start``.
+
+    Args:
+        hierarchy: the task's constraints.
+        start: the retrieved most promising posture (shell 0).
+        active: joints that the search moves (Table 1 indices).
+        step: lattice step of each joint [rad], shape (9,).
+        lower, upper: joint limits [rad], shape (9,).
+        deadline: last shell to visit.
+        rng: draws shell samples and breaks ties.
+        budget: most postures evaluated per shell.
+        coupled: couple index and thumb proximal+distal joints.
+        retrieved: how many postures retrieval already evaluated (added to the count).
+    """
+    groups = lattice_dims(active, coupled)
+    best, found, evaluated = start, 0, retrieved
+    for k in range(1, deadline + 1):
+        cands = shell(start.posture, k, groups, step, lower, upper, budget, rng)
+        evaluated += len(cands)
+        better = hierarchy.select(cands, rng, bound=best.key)
+        if better is not None:
+            best, found = better, k
+    return SearchOutcome(best, found, evaluated, deadline)
+
+
+def next_deadline(deadline: int, found_shell: int, acceptable: bool, g: int) -> int:
+    """The dynamic deadline rule: -1 when the best came before the deadline, else +1.
+
+    Bounded to [0, g].  "Else" covers a best found at the deadline and nothing acceptable.
+    """
+    if acceptable and found_shell < deadline:
+        return max(0, deadline - 1)
+    return min(g, deadline + 1)

@@ -1,0 +1,529 @@
+"""Physics replay of a planned grasp: reach, close, transport (SPEC section 6).
+
+The planned :class:`~prehension.movement.Trajectory` is a kinematic plan.  :func:`replay`
+drives the arm's position actuators with it in MuJoCo, with gravity on and the object a free
+body on the table, in three phases:
+
+1. **reach** (``0 .. T``): every control period the targets are the planned angles.  A
+   position servo ``kp (ctrl - q) - kv qdot`` lags a moving target by about ``kv/kp qdot``;
+   the feed-forward (:attr:`ReplayParams.feedforward`) removes the lag by commanding
+   ``q(t) + (kv qdot(t) + tau(t)) / kp``, with ``tau`` the inverse dynamics of the planned
+   movement (``"inverse_dynamics"``) or zero (``"lead"``, i.e. the target ``q(t + kv/kp)`` to
+   first order).  Gains are read from the model, never assumed.
+2. **close**: each digit's pad moves along the pad line towards the other pad at
+   :attr:`ReplayParams.close_speed` (the digit's joints follow the damped pseudo-inverse of the
+   pad's planar Jacobian) until that digit's distal phalanx touches the object; it then stops.
+   When both touch, the targets of each digit are offset by ``J^T f / kp`` so that each pad
+   presses with :attr:`ReplayParams.grip_force` along the pad line: a bounded grip (the
+   digit actuators' ``forcerange`` bounds it further).
+3. **transport**: the shoulder, elbow and wrist move the grasp point by
+   :attr:`ReplayParams.transport_displacement` keeping the hand's orientation, with the
+   main-movement profile (eq. 15) over :attr:`ReplayParams.transport_duration`, then hold
+   for :attr:`ReplayParams.hold_duration`; the object slides on the table in the grip.
+
+Everything :class:`~prehension.record.Record` holds is sampled at
+:attr:`ReplayParams.sample_rate`; MuJoCo's warning counters are reported at the end.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time as _time
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension import validation as v
+from prehension.errors import InvalidInputError
+from prehension.model import (
+    ARM_JOINTS,
+    INDEX_PAD_SITE,
+    PAD_BODIES,
+    THUMB_PAD_SITE,
+)
+from prehension.movement import Trajectory, main_fraction
+from prehension.record import CLOSE, REACH, TRANSPORT, Contact, Record
+from prehension.scene import Scene
+
+Feedforward = Literal["none", "lead", "inverse_dynamics"]
+FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
+
+#: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
+_CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
+
+
+def _multiple(field: str, rate: float, timestep: float) -> int:
+    """Physics steps per period of ``rate``; the period must be a whole number of steps."""
+    steps = 1.0 / (rate * timestep)
+    n = round(steps)
+    if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
+        raise InvalidInputError(
+            field,
+            f"1/{field} must be a whole multiple of the time step {timestep:g} s "
+            f"(rates 1/(k*timestep) for k >= 1, at most {1.0 / timestep:g} Hz); got {rate:g} Hz",
+        )
+    return n
+
+
+@dataclass(frozen=True)
+class ReplayParams:
+    """How the physics replay runs.
+
+    Attributes:
+        timestep: physics time step [s], in [0.0001, 0.005].  1 ms keeps the stiff pad
+            contacts (``solref`` 4 ms) stable with the implicit-fast integrator.
+        control_rate: rate at which actuator targets are updated [Hz]; ``1 / control_rate``
+            must be a whole number of time steps.
+        sample_rate: rate of the record [Hz]; ``1 / sample_rate`` must be a whole number of
+            time steps.
+        feedforward: ``"none"`` (targets are the planned angles), ``"lead"`` (targets lead by
+            ``kv/kp`` times the planned velocity) or ``"inverse_dynamics"`` (also adds the
+            planned movement's joint torques divided by ``kp``).
+        close_speed: speed at which each pad closes along the pad line before it touches the
+            object [m/s], in (0, 0.5].
+        close_duration: longest closing phase [s], in (0, 5]; the grip force is ramped up
+            over ``squeeze_duration`` once both pads touch, and the phase ends then.
+        squeeze_duration: time over which the grip force rises to ``grip_force`` [s].
+        grip_force: normal force each pad is commanded to press with [N], in (0, 20].
+        transport_displacement: displacement of the grasp point during transport (x, y) [m],
+            at most 0.15 m long; zero skips the movement (the hold remains).
+        transport_duration: length of the transport movement [s], in (0, 5].
+        hold_duration: hold at the end of the transport [s], in [0, 5].
+    """
+
+    timestep: float = 0.002
+    control_rate: float = 500.0
+    sample_rate: float = 250.0
+    feedforward: Feedforward = "lead"
+    close_speed: float = 0.05
+    close_duration: float = 0.6
+    squeeze_duration: float = 0.15
+    grip_force: float = 4.0
+    transport_displacement: tuple[float, float] = (0.0, -0.05)
+    transport_duration: float = 0.5
+    hold_duration: float = 0.1
+
+    def __post_init__(self) -> None:
+        v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
+        _multiple("control_rate", v.positive("control_rate", self.control_rate), self.timestep)
+        _multiple("sample_rate", v.positive("sample_rate", self.sample_rate), self.timestep)
+        if self.feedforward not in FEEDFORWARDS:
+            raise InvalidInputError(
+                "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"
+            )
+        v.in_range("close_speed", self.close_speed, 0.0, 0.5, unit="m/s", low_open=True)
+        v.in_range("close_duration", self.close_duration, 0.0, 5.0, unit="s", low_open=True)
+        v.in_range("squeeze_duration", self.squeeze_duration, 0.0, 2.0, unit="s", low_open=True)
+        v.in_range("grip_force", self.grip_force, 0.0, 20.0, unit="N", low_open=True)
+        disp = v.vector("transport_displacement", self.transport_displacement, 2)
+        v.in_range("|transport_displacement|", float(np.linalg.norm(disp)), 0.0, 0.15, unit="m")
+        object.__setattr__(self, "transport_displacement", (float(disp[0]), float(disp[1])))
+        v.in_range("transport_duration", self.transport_duration, 0.0, 5.0, unit="s", low_open=True)
+        v.in_range("hold_duration", self.hold_duration, 0.0, 5.0, unit="s")
+
+    @property
+    def control_steps(self) -> int:
+        """Physics steps per control period."""
+        return _multiple("control_rate", self.control_rate, self.timestep)
+
+    @property
+    def sample_steps(self) -> int:
+        """Physics steps per record sample."""
+        return _multiple("sample_rate", self.sample_rate, self.timestep)
+
+
+class _Replay:
+    """One replay's mutable state: the model copy, the data and the growing record."""
+
+    def __init__(self, scene: Scene, trajectory: Trajectory, params: ReplayParams) -> None:
+        if trajectory.start.size != 9:
+            raise InvalidInputError("trajectory", "must move the nine joints of Table 1")
+        self.scene = scene
+        self.traj = trajectory
+        self.p = params
+        m = copy.copy(scene.model)
+        m.opt.timestep = params.timestep
+        self.m = m
+        self.d = mujoco.MjData(m)
+        arm = scene.arm
+        self.qadr = arm.qpos_adr
+        self.vadr = arm.dof_adr
+        self.lower, self.upper = arm.lower, arm.upper
+        self.kp = np.array(m.actuator_gainprm[:9, 0], dtype=np.float64)
+        self.kv = np.array(-m.actuator_biasprm[:9, 2], dtype=np.float64)
+        if np.any(self.kp <= 0):
+            raise InvalidInputError("scene", "every actuator must be a position servo (kp > 0)")
+        self.site_names = tuple(m.site(i).name for i in range(m.nsite))
+        self.geom_names = tuple(m.geom(i).name for i in range(m.ngeom))
+        self.pad_sites = (m.site(INDEX_PAD_SITE).id, m.site(THUMB_PAD_SITE).id)
+        pad_body_ids = [m.body(b).id for b in PAD_BODIES]
+        self.pad_geoms = tuple(
+            frozenset(g for g in range(m.ngeom) if m.geom_bodyid[g] == b) for b in pad_body_ids
+        )
+        self.obj = scene.object_geom
+        self.sample_steps = params.sample_steps
+        self.ctrl = np.array(trajectory.start, dtype=np.float64)
+        self.phase = REACH
+        self.step = 0
+        self.rows: dict[str, list[NDArray[np.float64]]] = {
+            k: [] for k in ("time", "phase", "qpos", "qvel", "target", "sites", "opos", "oquat")
+        }
+        self.pad_contact: list[tuple[bool, bool]] = []
+        self.pad_force: list[tuple[float, float]] = []
+        self.contacts: list[tuple[Contact, ...]] = []
+        self._force = np.zeros(6)
+
+        mujoco.mj_resetDataKeyframe(m, self.d, 0)
+        self.d.qpos[self.qadr] = trajectory.start
+        self.d.ctrl[:9] = trajectory.start
+        mujoco.mj_forward(m, self.d)
+
+    # -- stepping and recording -----------------------------------------------------------
+    def _set_ctrl(self, ctrl: NDArray[np.float64]) -> None:
+        self.ctrl = ctrl
+        self.d.ctrl[:9] = ctrl
+
+    def run_steps(self, n: int) -> None:
+        """Advance ``n`` physics steps, recording every sample period."""
+        ss = self.sample_steps
+        while n > 0:
+            if self.step % ss == 0:
+                self.record()
+            k = min(n, ss - self.step % ss)
+            mujoco.mj_step(self.m, self.d, k)
+            self.step += k
+            n -= k
+
+    def pad_touch(self) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """Whether each pad's phalanx touches the object (distance <= 0), and its normal
+        force on the object [N], from the contacts of the last physics step."""
+        touch = np.zeros(2, dtype=bool)
+        force = np.zeros(2)
+        d = self.d
+        n = d.ncon
+        if n == 0:
+            return touch, force
+        geom = d.contact.geom[:n]
+        dist = d.contact.dist[:n]
+        for i in np.flatnonzero(
+            ((geom[:, 0] == self.obj) | (geom[:, 1] == self.obj)) & (dist <= 0)
+        ):
+            g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+            other = g2 if g1 == self.obj else g1
+            for k in range(2):
+                if other in self.pad_geoms[k]:
+                    touch[k] = True
+                    mujoco.mj_contactForce(self.m, d, int(i), self._force)
+                    force[k] += self._force[0]
+        return touch, force
+
+    def record(self) -> None:
+        """Append one sample.  Contacts and forces are those of the last physics step (at
+        most one time step older than the state)."""
+        d, m = self.d, self.m
+        r = self.rows
+        r["time"].append(np.array(d.time))
+        r["phase"].append(np.array(self.phase))
+        r["qpos"].append(d.qpos[self.qadr].copy())
+        r["qvel"].append(d.qvel[self.vadr].copy())
+        r["target"].append(self.ctrl.copy())
+        r["sites"].append(d.site_xpos.copy())
+        adr = self.scene.object_qpos_adr
+        r["opos"].append(d.qpos[adr : adr + 3].copy())
+        r["oquat"].append(d.qpos[adr + 3 : adr + 7].copy())
+        n = d.ncon
+        geom = d.contact.geom[:n]
+        dist = d.contact.dist[:n]
+        names = self.geom_names
+        contacts = []
+        touch = [False, False]
+        force = [0.0, 0.0]
+        f6 = self._force
+        for i in range(n):
+            mujoco.mj_contactForce(m, d, i, f6)
+            g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+            fn = float(f6[0])
+            contacts.append(Contact(names[g1], names[g2], float(dist[i]), fn))
+            if dist[i] <= 0 and (g1 == self.obj or g2 == self.obj):
+                other = g2 if g1 == self.obj else g1
+                for k in range(2):
+                    if other in self.pad_geoms[k]:
+                        touch[k] = True
+                        force[k] += fn
+        self.contacts.append(tuple(contacts))
+        self.pad_contact.append((touch[0], touch[1]))
+        self.pad_force.append((force[0], force[1]))
+
+    # -- phases -----------------------------------------------------------------------------
+    def reach(self) -> None:
+        """Drive the planned trajectory, feed-forward as configured."""
+        p, traj = self.p, self.traj
+        cs = p.control_steps
+        n_ctrl = math.ceil(round(traj.duration / p.timestep) / cs)
+        t = np.arange(n_ctrl) * cs * p.timestep
+        # Targets apply over the control period [t, t + cs dt]: evaluate at its middle.
+        tm = t + 0.5 * cs * p.timestep
+        targets = self.feedforward(traj.position(tm), traj.velocity(tm), traj.acceleration(tm))
+        for k in range(n_ctrl):
+            self._set_ctrl(targets[k])
+            self.run_steps(cs)
+
+    def feedforward(
+        self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Actuator targets, shape (n, 9), for desired angles, velocities, accelerations."""
+        mode = self.p.feedforward
+        if mode == "none":
+            return np.asarray(q)
+        tau = self.kv * qd
+        if mode == "inverse_dynamics":
+            # The servo supplies the free-space torques only: joint limits and contacts are
+            # left out of the inverse dynamics (a target at a limit would ask for the limit's
+            # constraint force otherwise).
+            mi = copy.copy(self.m)
+            mi.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+            dd = mujoco.MjData(mi)
+            dd.qpos[:] = self.d.qpos
+            tau = tau + np.array(
+                [
+                    self._inverse(mi, dd, qi, qdi, qddi)
+                    for qi, qdi, qddi in zip(q, qd, qdd, strict=True)
+                ]
+            )
+        return np.asarray(q + tau / self.kp)
+
+    def _inverse(
+        self,
+        mi: mujoco.MjModel,
+        dd: mujoco.MjData,
+        q: NDArray[np.float64],
+        qd: NDArray[np.float64],
+        qdd: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        dd.qpos[self.qadr] = q
+        dd.qvel[:] = 0.0
+        dd.qvel[self.vadr] = qd
+        dd.qacc[:] = 0.0
+        dd.qacc[self.vadr] = qdd
+        mujoco.mj_inverse(mi, dd)
+        return np.array(dd.qfrc_inverse[self.vadr])
+
+    def close(self) -> float:
+        """Close both pads until each touches the object, then squeeze.  Returns the end [s]."""
+        p, m, d = self.p, self.m, self.d
+        self.phase = CLOSE
+        cs = p.control_steps
+        dt = cs * p.timestep
+        t_end = d.time + p.close_duration
+        touched = np.zeros(2, dtype=bool)
+        hold = self.ctrl.copy()
+        jac = np.zeros((3, m.nv))
+        while d.time < t_end - 1e-9 and not touched.all():
+            touch, _ = self.pad_touch()
+            ctrl = self.ctrl.copy()
+            pads = d.site_xpos[list(self.pad_sites), :2]
+            line = pads[1] - pads[0]
+            width = float(np.linalg.norm(line))
+            u = line / max(width, 1e-9)
+            for k, chain in enumerate(_CHAINS):
+                if touched[k]:
+                    continue
+                if touch[k]:
+                    touched[k] = True
+                    hold[list(chain)] = d.qpos[self.qadr[list(chain)]]
+                    ctrl[list(chain)] = hold[list(chain)]
+                    continue
+                idx = list(chain)
+                mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
+                step = self._limited_step(
+                    jac[:2][:, self.vadr[idx]],
+                    (u if k == 0 else -u) * p.close_speed * dt,
+                    ctrl[idx],
+                    idx,
+                )
+                ctrl[idx] = np.clip(ctrl[idx] + step, self.lower[idx], self.upper[idx])
+            self._set_ctrl(ctrl)
+            self.run_steps(cs)
+        # Squeeze: press each pad along the pad line with the grip force.
+        pads = d.site_xpos[list(self.pad_sites), :2]
+        line = pads[1] - pads[0]
+        u = line / max(float(np.linalg.norm(line)), 1e-9)
+        base = self.ctrl.copy()
+        for k, chain in enumerate(_CHAINS):
+            if touched[k]:
+                base[list(chain)] = hold[list(chain)]
+        offset = np.zeros(9)
+        for k, chain in enumerate(_CHAINS):
+            idx = list(chain)
+            mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
+            j = jac[:2][:, self.vadr[idx]]
+            f = p.grip_force * (u if k == 0 else -u)
+            offset[idx] = j.T @ f / self.kp[idx]
+        n_sq = max(1, round(p.squeeze_duration / dt))
+        for i in range(1, n_sq + 1):
+            s = main_fraction(i / n_sq)[0]
+            self._set_ctrl(base + float(s) * offset)
+            self.run_steps(cs)
+        return float(d.time)
+
+    def _limited_step(
+        self,
+        j: NDArray[np.float64],
+        dx: NDArray[np.float64],
+        ctrl: NDArray[np.float64],
+        idx: list[int],
+    ) -> NDArray[np.float64]:
+        """Joint step (damped least squares) moving a pad by ``dx`` [m]; joints whose target
+        sits at a limit the step would pass are frozen and the rest re-solved."""
+        free = np.ones(len(idx), dtype=bool)
+        dq = np.zeros(len(idx))
+        for _ in range(len(idx)):
+            jf = j[:, free]
+            dq = np.zeros(len(idx))
+            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + 1e-6 * np.eye(2), dx)
+            lo = (ctrl <= self.lower[idx] + 1e-9) & (dq < 0)
+            hi = (ctrl >= self.upper[idx] - 1e-9) & (dq > 0)
+            blocked = (lo | hi) & free
+            if not blocked.any():
+                break
+            free &= ~blocked
+            if not free.any():
+                return np.zeros(len(idx))
+        return dq
+
+    def transport(self) -> float:
+        """Move the grasp point by the transport displacement, then hold.  Returns the end."""
+        p, d = self.p, self.d
+        self.phase = TRANSPORT
+        cs = p.control_steps
+        dt = cs * p.timestep
+        start = self.ctrl.copy()
+        goal = start.copy()
+        disp = np.asarray(p.transport_displacement)
+        if np.linalg.norm(disp) > 0:
+            goal[list(ARM_JOINTS)] = self._arm_shift(start, disp)
+        n_move = max(1, round(p.transport_duration / dt))
+        arm = list(ARM_JOINTS)
+        delta = goal[arm] - start[arm]
+        f, fd, _ = main_fraction((np.arange(n_move) + 0.5) / n_move)
+        ctrls = np.tile(start, (n_move, 1))
+        ctrls[:, arm] += f[:, None] * delta
+        if p.feedforward != "none":
+            ctrls[:, arm] += fd[:, None] * (
+                self.kv[arm] * delta / p.transport_duration / self.kp[arm]
+            )
+        for ctrl in ctrls:
+            self._set_ctrl(ctrl)
+            self.run_steps(cs)
+        self._set_ctrl(goal)
+        self.run_steps(round(p.hold_duration / p.timestep))
+        return float(d.time)
+
+    def _arm_shift(
+        self, posture: NDArray[np.float64], disp: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Shoulder, elbow, wrist angles that move the grasp point by ``disp`` [m], same hand
+        orientation (Newton steps on the planar kinematics, clipped to the limits)."""
+        arm = self.scene.arm
+        idx = list(ARM_JOINTS)
+
+        def feature(q: NDArray[np.float64]) -> NDArray[np.float64]:
+            pts = arm.planar(q)
+            return np.array([*(0.5 * (pts.index_pad + pts.thumb_pad)), pts.hand_angle])
+
+        want = feature(posture) + np.array([disp[0], disp[1], 0.0])
+        q = posture.copy()
+        for _ in range(20):
+            err = want - feature(q)
+            if np.linalg.norm(err) < 1e-9:
+                break
+            jac = np.zeros((3, 3))
+            for c, i in enumerate(idx):
+                dq = np.zeros(9)
+                dq[i] = 1e-6
+                jac[:, c] = (feature(q + dq) - feature(q)) / 1e-6
+            q[idx] = np.clip(
+                q[idx] + np.linalg.lstsq(jac, err, rcond=None)[0], self.lower[idx], self.upper[idx]
+            )
+        return np.asarray(q[idx])
+
+    def finish(self, close_end: float, transport_end: float) -> Record:
+        self.record()
+        r = self.rows
+        sites_all = np.array(r["sites"])
+        warnings = tuple(
+            f"{name}: {int(self.d.warning[int(w)].number)}"
+            for name, w in mujoco.mjtWarning.__members__.items()
+            if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
+        )
+        return Record(
+            time=np.array(r["time"], dtype=np.float64),
+            phase=np.array(r["phase"], dtype=np.int64),
+            qpos=np.array(r["qpos"]),
+            qvel=np.array(r["qvel"]),
+            target=np.array(r["target"]),
+            sites={name: sites_all[:, i, :].copy() for i, name in enumerate(self.site_names)},
+            object_pos=np.array(r["opos"]),
+            object_quat=np.array(r["oquat"]),
+            pad_contact=np.array(self.pad_contact, dtype=bool),
+            pad_force=np.array(self.pad_force, dtype=np.float64),
+            contacts=tuple(self.contacts),
+            reach_duration=self.traj.duration,
+            close_end=close_end,
+            transport_end=transport_end,
+            sample_rate=self.p.sample_rate,
+            timestep=self.p.timestep,
+            warnings=warnings,
+            trajectory=self.traj,
+            object_width=float(self.scene.target.width),
+        )
+
+
+def replay(scene: Scene, trajectory: Trajectory, params: ReplayParams | None = None) -> Record:
+    """Replay a planned grasp in physics: reach, close the pads, transport the object.
+
+    Args:
+        scene: the composed task scene (its model is copied, never changed).
+        trajectory: the planned movement; its start should be the scene's start posture.
+        params: replay settings (default :class:`ReplayParams`).
+
+    Returns:
+        The :class:`~prehension.record.Record` sampled at ``params.sample_rate``, time 0 at the
+        start of the reach, with the last sample at the end of the transport hold.
+
+    Raises:
+        InvalidInputError: the trajectory does not move the nine joints, or the scene's
+            actuators are not position servos.
+    """
+    params = ReplayParams() if params is None else params
+    run = _Replay(scene, trajectory, params)
+    run.reach()
+    close_end = run.close()
+    transport_end = run.transport()
+    return run.finish(close_end, transport_end)
+
+
+def realtime_factor(
+    scene: Scene, trajectory: Trajectory, params: ReplayParams | None = None
+) -> float:
+    """Simulated seconds per wall-clock second of one whole :func:`replay` (target >= 50).
+
+    Args:
+        scene: the task scene.
+        trajectory: the planned movement.
+        params: replay settings (default :class:`ReplayParams`).
+
+    Returns:
+        ``(record.transport_end) / wall time`` of the replay, recording included.
+    """
+    t0 = _time.perf_counter()
+    rec = replay(scene, trajectory, params)
+    wall = _time.perf_counter() - t0
+    return float(rec.transport_end / max(wall, 1e-9))
+
+
+__all__ = ["FEEDFORWARDS", "ReplayParams", "realtime_factor", "replay"]

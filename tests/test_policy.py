@@ -1,0 +1,135 @@
+"""The planner as a dm_control policy: seeded grasps in physics, tracking, demonstrations."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from prehension.errors import InvalidInputError
+from prehension.planner import PlannerParams
+from prehension.tasks import EpisodeResult, GripParams, PlannerPolicy, load
+
+GRASP_EPISODES = 3
+
+
+@dataclass
+class _Run:
+    policy: PlannerPolicy
+    results: list[EpisodeResult]
+    file: Path
+    joint_angles_during_reach: list[tuple[np.ndarray, np.ndarray]]
+
+
+@pytest.fixture(scope="module")
+def grasp_run(tmp_path_factory: pytest.TempPathFactory) -> _Run:
+    env = load("grasp", task_kwargs={"random": 0})
+    policy = PlannerPolicy(env, rng=np.random.default_rng(0), record=True)
+    results = []
+    tracking = []
+    for _ in range(GRASP_EPISODES):
+        results.append(policy.run_episode())
+        assert policy.plan is not None
+        tracking.append((policy.plan.trajectory.position, policy.plan.trajectory.duration))
+    path = policy.save(tmp_path_factory.mktemp("demo") / "grasp_demo.npz")
+    return _Run(policy, results, path, tracking)  # type: ignore[arg-type]
+
+
+def test_policy_grasps_most_seeded_episodes(grasp_run: _Run) -> None:
+    ok = [r.success for r in grasp_run.results]
+    assert sum(ok) >= GRASP_EPISODES - 1, [(r.final_reward, r.reason) for r in grasp_run.results]
+    for r in grasp_run.results:
+        assert 0.0 <= r.final_reward <= 1.0
+        assert r.success == (r.final_reward >= 1.0)
+        if r.success:
+            assert r.feasible
+            # The reward reached its top only once the pads closed on the object.
+            assert r.rewards[0] < 1.0
+
+
+def test_reach_tracks_the_planned_trajectory(grasp_run: _Run) -> None:
+    data = np.load(grasp_run.file)
+    env = grasp_run.policy.env
+    dt = env.control_timestep()
+    ep = data["episode"]
+    q = data["observation/joint_angles"]
+    checked = 0
+    for e, (position, duration) in enumerate(grasp_run.joint_angles_during_reach):
+        if not data["plan_feasible"][e]:
+            continue
+        rows = np.flatnonzero(ep == e)
+        t = np.arange(len(rows)) * dt  # the time of each observation since the reset [s]
+        inside = t <= duration
+        err = q[rows][inside] - position(t[inside])
+        rms_deg = np.degrees(np.sqrt(np.mean(err[:, :3] ** 2)))
+        assert rms_deg < 1.0, f"episode {e}: arm tracking error {rms_deg:.2f} deg RMS"
+        checked += 1
+    assert checked >= 1
+
+
+def test_demonstrations_file(grasp_run: _Run) -> None:
+    data = np.load(grasp_run.file)
+    env = grasp_run.policy.env
+    n = len(data["action"])
+    steps = round(env._time_limit / env.control_timestep())  # noqa: SLF001
+    assert n == GRASP_EPISODES * (steps + 1)
+    assert data["action"].shape == (n, 9)
+    spec = env.action_spec()
+    assert np.all(data["action"] >= spec.minimum) and np.all(data["action"] <= spec.maximum)
+    for key, s in env.observation_spec().items():
+        assert data[f"observation/{key}"].shape == (n, *s.shape)
+    st = data["step_type"]
+    first = np.flatnonzero(st == 0)
+    assert len(first) == GRASP_EPISODES and np.all(st[first[1:] - 1] == 2)
+    assert np.all(np.isnan(data["reward"][first]))
+    rest = np.delete(data["reward"], first)
+    assert np.all((rest >= 0.0) & (rest <= 1.0))
+    # The last reward of each episode is the one run_episode reported.
+    last = np.flatnonzero(st == 2)
+    np.testing.assert_array_equal(data["reward"][last], [r.final_reward for r in grasp_run.results])
+    assert data["plan_goal"].shape == (GRASP_EPISODES, 9)
+    assert not [p for p in grasp_run.file.parent.iterdir() if p.name != grasp_run.file.name]
+
+
+def test_policy_grasps_around_an_obstacle() -> None:
+    env = load("grasp_obstacle", task_kwargs={"random": 0})
+    policy = PlannerPolicy(env, rng=np.random.default_rng(0))
+    results = [policy.run_episode() for _ in range(2)]
+    assert sum(r.success for r in results) >= 1, [(r.final_reward, r.reason) for r in results]
+
+
+def test_an_infeasible_plan_holds_the_start_posture() -> None:
+    env = load("grasp", task_kwargs={"random": 0, "time_limit": 0.2})
+    # A deadline of 0 and no memory: nothing is searched, so the grasp cannot be planned.
+    policy = PlannerPolicy(
+        env,
+        rng=np.random.default_rng(0),
+        params=PlannerParams(deadline=0, memory=1),
+        grip=GripParams(),
+    )
+    ts = env.reset()
+    action = policy(ts)
+    assert policy.plan is not None
+    if policy.plan.feasible:
+        pytest.skip("the planner found a grasp without searching")
+    np.testing.assert_allclose(action, ts.observation["joint_angles"], atol=1e-12)
+    assert policy.phase == "hold"
+
+
+def test_bad_arguments() -> None:
+    env = load("grasp", task_kwargs={"random": 0})
+    with pytest.raises(InvalidInputError, match="env"):
+        PlannerPolicy(object(), rng=np.random.default_rng(0))  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="rng"):
+        PlannerPolicy(env, rng=0)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="grip_force"):
+        GripParams(grip_force=0.0)
+    policy = PlannerPolicy(env, rng=np.random.default_rng(0))
+    with pytest.raises(InvalidInputError, match="record"):
+        policy.save("demo.npz")

@@ -1,0 +1,273 @@
+"""Tests of the sweep runner: resume, determinism across workers, Dask, a truncated file."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from prehension.errors import InvalidInputError
+from prehension.sweep import (
+    SweepError,
+    draw_numbers,
+    function_reference,
+    load_results,
+    run_sweep,
+    task_seed,
+)
+
+DRAWS = "prehension.sweep:draw_numbers"
+SCENE = "prehension.sweep:scene_forward"
+TESTS_DIR = Path(__file__).resolve().parent
+
+
+def draw_tasks(n: int) -> list[dict[str, Any]]:
+    return [{"task_id": f"d{i:03d}", "n": 3} for i in range(n)]
+
+
+def scene_tasks(n: int) -> list[dict[str, Any]]:
+    rng = np.random.default_rng(5)
+    return [
+        {
+            "task_id": f"s{i:02d}",
+            "x": float(rng.uniform(0.0, 0.3)),
+            "y": float(rng.uniform(0.45, 0.55)),
+            "diameter": float(rng.uniform(0.025, 0.1)),
+        }
+        for i in range(n)
+    ]
+
+
+def flaky(task: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Fails on ``task["fail_on"]`` until ``task["marker"]`` exists (it makes it)."""
+    if task["task_id"] == task["fail_on"] and not Path(task["marker"]).exists():
+        Path(task["marker"]).touch()
+        raise RuntimeError("planned failure")
+    return draw_numbers(task, seed)
+
+
+def slow_draws(task: dict[str, Any], seed: int) -> dict[str, Any]:
+    time.sleep(0.05)
+    return draw_numbers(task, seed)
+
+
+def file_ids(path: Path) -> list[str]:
+    return [json.loads(line)["task_id"] for line in path.read_text().splitlines()]
+
+
+def test_task_seed_depends_on_sweep_seed_and_id_only() -> None:
+    a = task_seed(3, "x")
+    assert a == task_seed(3, "x")
+    assert a != task_seed(4, "x")
+    assert a != task_seed(3, "y")
+    assert 0 <= a < 2**64
+
+
+def test_one_and_two_workers_give_identical_results(tmp_path: Path) -> None:
+    tasks = scene_tasks(6)
+    one = run_sweep(tasks, SCENE, tmp_path / "one.jsonl", seed=11, workers=1, progress=False)
+    two = run_sweep(tasks, SCENE, tmp_path / "two.jsonl", seed=11, workers=2, progress=False)
+    inline = run_sweep(tasks, SCENE, tmp_path / "in.jsonl", seed=11, workers=0, progress=False)
+    assert one.complete and two.complete
+    assert [r["task_id"] for r in two.rows] == [t["task_id"] for t in tasks]
+    assert one.results == two.results == inline.results
+    # The results really depend on the seed (the posture is drawn from it).
+    other = run_sweep(tasks, SCENE, tmp_path / "other.jsonl", seed=12, workers=0, progress=False)
+    assert other.results != one.results
+    r0 = one.results[0]
+    assert r0 is not None and len(r0["posture"]) == 9 and r0["aperture_m"] > 0
+
+
+def test_failed_sweep_resumes_with_one_row_per_task(tmp_path: Path) -> None:
+    marker = tmp_path / "failed-once"
+    tasks = [{**t, "fail_on": "d005", "marker": str(marker)} for t in draw_tasks(12)]
+    path = tmp_path / "r.jsonl"
+    with pytest.raises(SweepError, match="d005"):
+        run_sweep(tasks, flaky, path, seed=2, workers=2, progress=False)
+    first = file_ids(path)
+    assert "d005" not in first
+    assert len(first) == len(set(first)) < len(tasks)
+    report = run_sweep(tasks, flaky, path, seed=2, workers=2, progress=False)
+    assert report.n_skipped == len(first)
+    assert report.n_ran == len(tasks) - len(first)
+    ids = file_ids(path)
+    assert sorted(ids) == [t["task_id"] for t in tasks]  # exactly one row per task
+    clean = run_sweep(tasks, flaky, tmp_path / "clean.jsonl", seed=2, workers=0, progress=False)
+    assert report.results == clean.results
+
+
+def test_max_tasks_stops_and_the_next_call_finishes(tmp_path: Path) -> None:
+    path = tmp_path / "r.jsonl"
+    part = run_sweep(draw_tasks(7), DRAWS, path, seed=0, workers=0, max_tasks=3, progress=False)
+    assert (part.n_ran, part.complete) == (3, False)
+    rest = run_sweep(draw_tasks(7), DRAWS, path, seed=0, workers=0, progress=False)
+    assert (rest.n_skipped, rest.n_ran, rest.complete) == (3, 4, True)
+    again = run_sweep(draw_tasks(7), DRAWS, path, seed=0, workers=0, progress=False)
+    assert again.n_ran == 0
+    assert sorted(file_ids(path)) == [t["task_id"] for t in draw_tasks(7)]
+
+
+def test_killed_sweep_resumes(tmp_path: Path) -> None:
+    path = tmp_path / "r.jsonl"
+    code = (
+        "import sys; from prehension.sweep import run_sweep\n"
+        "from test_sweep import draw_tasks\n"
+        f"run_sweep(draw_tasks(40), 'test_sweep:slow_draws', {str(path)!r}, seed=4, workers=0,"
+        " progress=False)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS_DIR), *sys.path])}
+    proc = subprocess.Popen([sys.executable, "-c", code], env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if path.exists() and len(path.read_bytes().splitlines()) >= 5:
+                break
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    done = file_ids(path)
+    assert 5 <= len(done) < 40
+    report = run_sweep(draw_tasks(40), slow_draws, path, seed=4, workers=0, progress=False)
+    assert report.n_skipped == len(done)
+    assert sorted(file_ids(path)) == [t["task_id"] for t in draw_tasks(40)]
+
+
+def test_truncated_last_line_is_dropped_and_rerun(tmp_path: Path) -> None:
+    tasks = draw_tasks(5)
+    path = tmp_path / "r.jsonl"
+    full = run_sweep(tasks, DRAWS, path, seed=9, workers=0, progress=False)
+    lines = path.read_text().splitlines(keepends=True)
+    cut = lines[-1][: len(lines[-1]) // 2]  # a crash in the middle of the last write
+    path.write_text("".join(lines[:-1]) + cut)
+    assert len(load_results(path)) == 4  # tolerated when reading
+    report = run_sweep(tasks, DRAWS, path, seed=9, workers=0, progress=False)
+    assert (report.n_skipped, report.n_ran) == (4, 1)
+    assert report.results == full.results
+    assert sorted(file_ids(path)) == [t["task_id"] for t in tasks]
+
+
+def test_corrupt_line_in_the_middle_is_an_error(tmp_path: Path) -> None:
+    path = tmp_path / "r.jsonl"
+    run_sweep(draw_tasks(3), DRAWS, path, seed=0, workers=0, progress=False)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join([lines[0], "{not json", *lines[1:]]) + "\n")
+    with pytest.raises(InvalidInputError, match="line 2"):
+        load_results(path)
+
+
+@pytest.mark.parametrize(("n_workers", "processes"), [(2, True), (1, False)])
+def test_dask_local_cluster(tmp_path: Path, n_workers: int, processes: bool) -> None:
+    distributed = pytest.importorskip("distributed")
+    tasks = scene_tasks(4)
+    local = run_sweep(tasks, SCENE, tmp_path / "local.jsonl", seed=3, workers=0, progress=False)
+    with distributed.LocalCluster(
+        n_workers=n_workers,
+        processes=processes,
+        threads_per_worker=1,
+        dashboard_address=None,
+    ) as cluster:
+        path = tmp_path / "dask.jsonl"
+        part = run_sweep(
+            tasks,
+            SCENE,
+            path,
+            seed=3,
+            dask_address=cluster.scheduler_address,
+            max_tasks=2,
+            progress=False,
+        )
+        assert part.n_ran == 2
+        report = run_sweep(
+            tasks, SCENE, path, seed=3, dask_address=cluster.scheduler_address, progress=False
+        )
+    assert (report.n_skipped, report.n_ran) == (2, 2)
+    assert report.results == local.results
+    assert sorted(file_ids(path)) == [t["task_id"] for t in tasks]
+
+
+def test_recorded_failures_and_load_order(tmp_path: Path) -> None:
+    marker = tmp_path / "m"
+    tasks = [{**t, "fail_on": "d001", "marker": str(marker)} for t in draw_tasks(4)]
+    report = run_sweep(
+        tasks, flaky, tmp_path / "r.jsonl", seed=0, workers=2, on_error="record", progress=False
+    )
+    assert report.n_failed == 1
+    failed = [r for r in report.rows if r["error"] is not None]
+    assert [r["task_id"] for r in failed] == ["d001"]
+    assert "planned failure" in failed[0]["error"] and failed[0]["result"] is None
+    assert [r["index"] for r in load_results(tmp_path / "r.jsonl")] == [0, 1, 2, 3]
+    assert [r["task_id"] for r in load_results(tmp_path / "r.jsonl", tasks[::-1])] == [
+        "d003",
+        "d002",
+        "d001",
+        "d000",
+    ]
+
+
+def test_a_file_from_another_sweep_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "r.jsonl"
+    run_sweep(draw_tasks(3), DRAWS, path, seed=1, workers=0, progress=False)
+    with pytest.raises(InvalidInputError, match="seed"):
+        run_sweep(draw_tasks(3), DRAWS, path, seed=2, workers=0, progress=False)
+    changed = [{**t, "n": 5} for t in draw_tasks(3)]
+    with pytest.raises(InvalidInputError, match="tasks"):
+        run_sweep(changed, DRAWS, path, seed=1, workers=0, progress=False)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"tasks": [{"n": 1}]}, "tasks[0].task_id"),
+        ({"tasks": [{"task_id": "a"}, {"task_id": "a"}]}, "tasks[1].task_id"),
+        ({"tasks": [{"task_id": "a", "x": object()}]}, "tasks[0]"),
+        ({"fn": lambda t, s: {}}, "fn"),
+        ({"fn": "prehension.sweep:no_such_function"}, "fn"),
+        ({"fn": "no_such_module_xyz:f"}, "fn"),
+        ({"workers": -1}, "workers"),
+        ({"seed": -3}, "seed"),
+        ({"max_tasks": -1}, "max_tasks"),
+        ({"on_error": "ignore"}, "on_error"),
+    ],
+)
+def test_bad_input_names_the_field(tmp_path: Path, kwargs: dict[str, Any], field: str) -> None:
+    args: dict[str, Any] = {"tasks": draw_tasks(2), "fn": DRAWS, "results": tmp_path / "r.jsonl"}
+    args.update(kwargs)
+    with pytest.raises(InvalidInputError) as info:
+        run_sweep(args.pop("tasks"), args.pop("fn"), args.pop("results"), progress=False, **args)
+    assert info.value.field == field
+
+
+def test_function_reference() -> None:
+    assert function_reference(draw_numbers) == DRAWS
+    assert function_reference(DRAWS) == DRAWS
+
+
+def test_dask_failure_stops_and_resumes(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    marker = tmp_path / "failed-once"
+    tasks = [{**t, "fail_on": "d002", "marker": str(marker)} for t in draw_tasks(6)]
+    path = tmp_path / "r.jsonl"
+    # Threads in this process: the workers import this test module like the test does.
+    with distributed.LocalCluster(
+        n_workers=1, processes=False, threads_per_worker=2, dashboard_address=None
+    ) as cluster:
+        with pytest.raises(SweepError, match="planned failure"):
+            run_sweep(
+                tasks, flaky, path, seed=0, dask_address=cluster.scheduler_address, progress=False
+            )
+        assert "d002" not in file_ids(path)
+        report = run_sweep(
+            tasks, flaky, path, seed=0, dask_address=cluster.scheduler_address, progress=False
+        )
+    assert report.complete
+    assert sorted(file_ids(path)) == [t["task_id"] for t in tasks]
