@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 from prehension.errors import InvalidInputError
+from prehension.movement import Trajectory
 from prehension.planner import PlannerParams
 from prehension.tasks import EpisodeResult, GripParams, PlannerPolicy, load
+from prehension.tasks.grasp import DEFAULT_TIME_LIMIT
 
 GRASP_EPISODES = 3
 
@@ -24,7 +26,7 @@ class _Run:
     policy: PlannerPolicy
     results: list[EpisodeResult]
     file: Path
-    joint_angles_during_reach: list[tuple[np.ndarray, np.ndarray]]
+    trajectories: list[Trajectory]
 
 
 @pytest.fixture(scope="module")
@@ -36,9 +38,9 @@ def grasp_run(tmp_path_factory: pytest.TempPathFactory) -> _Run:
     for _ in range(GRASP_EPISODES):
         results.append(policy.run_episode())
         assert policy.plan is not None
-        tracking.append((policy.plan.trajectory.position, policy.plan.trajectory.duration))
+        tracking.append(policy.plan.trajectory)
     path = policy.save(tmp_path_factory.mktemp("demo") / "grasp_demo.npz")
-    return _Run(policy, results, path, tracking)  # type: ignore[arg-type]
+    return _Run(policy, results, path, tracking)
 
 
 def test_policy_grasps_most_seeded_episodes(grasp_run: _Run) -> None:
@@ -60,13 +62,13 @@ def test_reach_tracks_the_planned_trajectory(grasp_run: _Run) -> None:
     ep = data["episode"]
     q = data["observation/joint_angles"]
     checked = 0
-    for e, (position, duration) in enumerate(grasp_run.joint_angles_during_reach):
+    for e, traj in enumerate(grasp_run.trajectories):
         if not data["plan_feasible"][e]:
             continue
         rows = np.flatnonzero(ep == e)
         t = np.arange(len(rows)) * dt  # the time of each observation since the reset [s]
-        inside = t <= duration
-        err = q[rows][inside] - position(t[inside])
+        inside = t <= traj.duration
+        err = q[rows][inside] - traj.position(t[inside])
         rms_deg = np.degrees(np.sqrt(np.mean(err[:, :3] ** 2)))
         assert rms_deg < 1.0, f"episode {e}: arm tracking error {rms_deg:.2f} deg RMS"
         checked += 1
@@ -77,7 +79,8 @@ def test_demonstrations_file(grasp_run: _Run) -> None:
     data = np.load(grasp_run.file)
     env = grasp_run.policy.env
     n = len(data["action"])
-    steps = round(env._time_limit / env.control_timestep())  # noqa: SLF001
+    steps = round(DEFAULT_TIME_LIMIT / env.control_timestep())
+    assert [r.steps for r in grasp_run.results] == [steps] * GRASP_EPISODES
     assert n == GRASP_EPISODES * (steps + 1)
     assert data["action"].shape == (n, 9)
     spec = env.action_spec()
@@ -125,7 +128,7 @@ def test_an_infeasible_plan_holds_the_start_posture() -> None:
 def test_bad_arguments() -> None:
     env = load("grasp", task_kwargs={"random": 0})
     with pytest.raises(InvalidInputError, match="env"):
-        PlannerPolicy(object(), rng=np.random.default_rng(0))  # type: ignore[arg-type]
+        PlannerPolicy(object(), rng=np.random.default_rng(0))
     with pytest.raises(InvalidInputError, match="rng"):
         PlannerPolicy(env, rng=0)  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError, match="grip_force"):

@@ -147,7 +147,7 @@ def test_same_seed_gives_the_same_episode(name: str) -> None:
     b = list(_trajectory(load(name, task_kwargs={"random": 7}), seed=7))
     c = list(_trajectory(load(name, task_kwargs={"random": 8}), seed=7))
     assert len(a) == len(b)
-    for t1, t2 in zip(a, b):
+    for t1, t2 in zip(a, b, strict=True):
         assert t1.step_type == t2.step_type
         assert t1.reward == t2.reward and t1.discount == t2.discount
         for key in t1.observation:

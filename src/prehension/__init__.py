@@ -4,6 +4,11 @@ An implementation of Rosenbaum, Meulenbroek, Vaughan & Jansen (2001), "Posture-b
 planning: Applications to grasping", Psychological Review 108(4), 709-734.
 """
 
+import os
+
+# Headless rendering by default: MuJoCo picks its GL backend when first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 from prehension.errors import (
     InvalidInputError,
     MemoryFileError,

@@ -147,6 +147,9 @@ class Trajectory:
         out = (self.goal - self.start) * main[..., None] + (self.via - self.start) * via[..., None]
         if order == 0:
             out = out + self.start
+            # The ends exactly: the movement starts at the start and reaches the goal.
+            out = np.where((uu >= 1.0)[..., None], self.goal, out)
+            out = np.where((uu <= 0.0)[..., None], self.start, out)
         return np.asarray(out)
 
     def position(self, t: ArrayLike) -> NDArray[np.float64]:

@@ -508,12 +508,13 @@ def _check_overlaps(scene: Scene) -> None:
 
 
 def default_scene_spec() -> SceneSpec:
-    """The default grasp: a 5 cm cylinder behind the back of the hand (needs a detour)."""
+    """The default grasp: a 5 cm cylinder 30 cm ahead of the hand (needs a detour)."""
     return SceneSpec(target=Cylinder(pos=DEFAULT_OBJECT_POS, diameter=DEFAULT_OBJECT_DIAMETER))
 
 
-#: The default task's object: 30 cm from the hand at 45 degrees to the near edge [m].
-DEFAULT_OBJECT_POS: tuple[float, float] = (0.212, 0.412)
+#: The default task's object: 30 cm straight ahead of the resting hand [m]; the straight joint-space
+#: movement to it collides, so the planner needs a via posture (a detour).
+DEFAULT_OBJECT_POS: tuple[float, float] = (0.0, 0.5)
 DEFAULT_OBJECT_DIAMETER = 0.05
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from prehension import validation as v
 from prehension.model import (
@@ -91,7 +91,7 @@ class ArmEntity(composer.Entity):
         """The article's start posture [rad], shape (9,), Table 1 order."""
         return np.radians(np.array(HOME_POSTURE_DEG))
 
-    def set_posture(self, physics: mjcf.Physics, posture: ArrayLike) -> None:
+    def set_posture(self, physics: mjcf.Physics, posture: NDArray[np.float64]) -> None:
         """Put the arm into ``posture`` [rad] (shape (9,)) and hold it there by its servos."""
         q = v.vector("posture", posture, len(JOINT_NAMES))
         physics.bind(self._joints).qpos = q

@@ -331,7 +331,7 @@ class Grasp(base.Task):
         ixx = mass * (3.0 * r * r + OBJECT_HEIGHT**2) / 12.0
         m.body_inertia[body] = (ixx, ixx, 0.5 * mass * r * r)
         for name, xy, dia in zip(
-            physics.obstacle_names(), layout.obstacles, layout.obstacle_diameters
+            physics.obstacle_names(), layout.obstacles, layout.obstacle_diameters, strict=True
         ):
             g = m.geom(name).id
             _set_cylinder(m, g, float(dia), OBJECT_HEIGHT)
@@ -373,7 +373,7 @@ class Grasp(base.Task):
                 return False
         return True
 
-    def initialize_episode(self, physics: Physics) -> None:  # type: ignore[override]
+    def initialize_episode(self, physics: Physics) -> None:
         """Draw a layout that clears the arm, write it into the model and the state."""
         for _ in range(200):
             layout = self.sample_layout()
@@ -420,7 +420,7 @@ class Grasp(base.Task):
 
     def get_observation(
         self, physics: Physics
-    ) -> collections.OrderedDict[str, NDArray[np.float64]]:  # type: ignore[override]
+    ) -> collections.OrderedDict[str, NDArray[np.float64]]:
         """Joint state, wrist and pad positions, the object and any obstacles (fresh arrays)."""
         obs: collections.OrderedDict[str, NDArray[np.float64]] = collections.OrderedDict()
         obs["joint_angles"] = physics.joint_angles()
@@ -470,7 +470,7 @@ class Grasp(base.Task):
             "displacement": shift,
         }
 
-    def get_reward(self, physics: Physics) -> float:  # type: ignore[override]
+    def get_reward(self, physics: Physics) -> float:
         """Product of the pad touches, their opposition and the object staying put, in [0, 1]."""
         t = self.reward_terms(physics)
         return float(t["index_touch"] * t["thumb_touch"] * t["opposition"] * t["not_pushed"])

@@ -198,7 +198,9 @@ class PlannerPolicy:
             Cylinder(
                 pos=(float(xy[0]), float(xy[1])), diameter=float(d), height=physics.object_height()
             )
-            for xy, d in zip(physics.obstacle_positions(), physics.obstacle_diameters())
+            for xy, d in zip(
+                physics.obstacle_positions(), physics.obstacle_diameters(), strict=True
+            )
         )
         arm = Arm(physics.model.ptr)
         start = arm.clip(physics.joint_angles())

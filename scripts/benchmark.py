@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Speed of the planner, the replay and the renderer, each beside a baseline measured in the
+same run.  Prints one JSON line.
+
+    MUJOCO_GL=egl python scripts/benchmark.py [--quick] [--skip-video]
+
+Keys: goal_plan_ms_median (hand and arm goal, default task, Table 1 parameters),
+grasp_plan_ms_median (goal plus via, an intermediate obstacle), posture_eval_us (planning
+time per posture ranked), naive_loop_us (a plain Python loop of mj_kinematics + mj_collision
+on the same scene model) and their ratio, replay_realtime_factor, video_fps, raw_render_fps and
+their ratio.  Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
+posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from prehension.planner import Planner, PlannerParams  # noqa: E402
+from prehension.scene import Cylinder, compose, default_scene_spec  # noqa: E402
+
+
+def naive_loop_us(scene, n: int = 5000) -> float:
+    m = scene.model
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(scene.arm.lower, scene.arm.upper, size=(n, 9))
+    adr = scene.arm.qpos_adr
+    t0 = time.perf_counter()
+    for q in qs:
+        d.qpos[adr] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        _ = d.contact.dist.min() if d.ncon else 0.0
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--skip-video", action="store_true", help="leave out the render benchmark")
+    args = ap.parse_args()
+    reps = 3 if args.quick else 7
+    out: dict[str, float | int | str] = {}
+    scene = compose(default_scene_spec())
+    out["naive_loop_us"] = naive_loop_us(scene)
+
+    goal_ms, goal_only = [], []
+    per_posture = []
+    for seed in range(reps):
+        planner = Planner(PlannerParams(), rng=np.random.default_rng(seed))
+        t0 = time.perf_counter()
+        plan = planner.plan(scene)
+        total = (time.perf_counter() - t0) * 1000
+        goal_ms.append(total)
+        goal_only.append(total * (1 - plan.via_postures_evaluated / max(1, plan.postures_evaluated)))
+        per_posture.append(plan.planning_s / max(1, plan.postures_evaluated) * 1e6)
+    out["goal_plan_ms_median"] = statistics.median(goal_only)
+    out["default_grasp_plan_ms_median"] = statistics.median(goal_ms)
+    out["posture_eval_us"] = statistics.median(per_posture)
+    out["posture_eval_to_naive_ratio"] = out["posture_eval_us"] / out["naive_loop_us"]
+
+    obstacle = compose(Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(0.02, 0.37), diameter=0.03)])
+    grasp_ms, feasible = [], 0
+    for seed in range(reps):
+        plan = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(obstacle)
+        grasp_ms.append(plan.planning_s * 1000)
+        feasible += plan.feasible
+    out["grasp_plan_ms_median"] = statistics.median(grasp_ms)
+    out["grasp_plan_feasible"] = f"{feasible}/{reps}"
+    out["rrtconnect_ms_median"] = "not measured: OMPL baseline not built yet (issue 9)"
+
+    from prehension.simulate import realtime_factor, replay
+
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    replay(scene, plan.trajectory)
+    out["replay_realtime_factor"] = float(
+        np.median([realtime_factor(scene, plan.trajectory) for _ in range(3)])
+    )
+    if not args.skip_video:
+        from prehension.render import RenderSettings, benchmark_video
+
+        record = replay(scene, plan.trajectory)
+        with tempfile.TemporaryDirectory() as tmp:
+            r = benchmark_video(scene, record, Path(tmp), RenderSettings(width=640, height=480), repeats=3)
+        out["video_fps"] = r["video_fps"]
+        out["raw_render_fps"] = r["raw_render_fps"]
+        out["video_to_raw_ratio"] = r["ratio"]
+    print(json.dumps({k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""Plan a grasp with the posture-based model, replay it in MuJoCo physics and render it.
+
+With no flags: the default grasp (SPEC section 2 start posture, a 5 cm cylinder 30 cm ahead of
+the hand that needs a detour) into renders/: a video (MP4), a time-lapse still and kinematic
+plots (PNG), and a JSON record of the plan, the measures and the physics.
+
+Example:
+    MUJOCO_GL=egl python scripts/grasp_demo.py --object-pos 0.05 0.45 --object-diameter 0.04
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from prehension.errors import PrehensionError  # noqa: E402
+from prehension.model import JOINT_NAMES  # noqa: E402
+from prehension.planner import DEFAULT_EXPENSE, Planner, PlannerParams  # noqa: E402
+from prehension.scene import (  # noqa: E402
+    DEFAULT_OBJECT_DIAMETER,
+    DEFAULT_OBJECT_POS,
+    Cylinder,
+    compose,
+)
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    task = p.add_argument_group("task")
+    task.add_argument("--object-pos", nargs=2, type=float, metavar=("X", "Y"),
+                      default=list(DEFAULT_OBJECT_POS), help="object centre on the table [m]")
+    task.add_argument("--object-diameter", type=float, metavar="D",
+                      default=DEFAULT_OBJECT_DIAMETER, help="object diameter [m]")
+    task.add_argument("--obstacle", nargs=3, type=float, action="append", default=[],
+                      metavar=("X", "Y", "R"),
+                      help="a cylindrical obstacle at (X, Y) with radius R [m]; repeatable")
+    model = p.add_argument_group("model (article Table 1)")
+    model.add_argument("--expense", nargs=3, type=float, metavar=("S", "E", "W"),
+                       default=list(DEFAULT_EXPENSE[:3]),
+                       help="expense factors of shoulder, elbow, wrist (fingers 1)")
+    model.add_argument("--grain", type=float, default=0.01, help="1/g, lattice step [fraction of range]")
+    model.add_argument("--deadline", type=int, default=15, help="initial deadline [search cycles]")
+    model.add_argument("--memory", type=int, default=200, help="postures kept in memory (m)")
+    model.add_argument("--instructed-time", type=float, default=100.0,
+                       help="instructed movement time [time units]; 0 uses the optimal time (eq. 6)")
+    model.add_argument("--duration", type=float, default=1.0,
+                       help="physical duration of the movement [s]")
+    model.add_argument("--seed", type=int, default=0, help="seed of every random choice")
+    out = p.add_argument_group("output")
+    out.add_argument("--out", type=Path, default=REPO / "renders", help="output folder")
+    out.add_argument("--json", type=Path, default=None,
+                     help="path of the JSON record [default: OUT/grasp.json]")
+    out.add_argument("--no-video", action="store_true",
+                     help="planning, physics and measures only: no video, still or plots")
+    out.add_argument("--width", type=int, default=640, help="video width [px]")
+    out.add_argument("--height", type=int, default=480, help="video height [px]")
+    out.add_argument("--camera", default="oblique", help="camera: top, oblique or side")
+    out.add_argument("--slow-motion", type=float, default=1.0,
+                     help="slow-motion factor of the video (1: real time)")
+    return p.parse_args(argv)
+
+
+def _write_json(doc: dict[str, Any], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        json.dump(doc, f, indent=2)
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    out: Path = args.out
+    json_path: Path = args.json or out / "grasp.json"
+    try:
+        expense = (*args.expense, *DEFAULT_EXPENSE[3:])
+        params = PlannerParams(
+            grain=args.grain,
+            deadline=args.deadline,
+            memory=args.memory,
+            instructed_time=None if args.instructed_time == 0 else args.instructed_time,
+            expense=expense,
+        )
+        if not (np.isfinite(args.duration) and 0.05 <= args.duration <= 60.0):
+            raise PrehensionError(f"--duration: must be in [0.05, 60] s, got {args.duration}")
+        obstacles = tuple(Cylinder(pos=(x, y), diameter=2 * r) for x, y, r in args.obstacle)
+        scene = compose(Cylinder(pos=tuple(args.object_pos), diameter=args.object_diameter), obstacles)
+        planner = Planner(params, rng=np.random.default_rng(args.seed))
+        plan = planner.plan(scene)
+    except PrehensionError as exc:
+        print(f"grasp_demo: {exc}", file=sys.stderr)
+        return 2
+    trajectory = dataclasses.replace(
+        plan.trajectory, seconds_per_unit=args.duration / plan.trajectory.movement_time
+    )
+    clearance = planner.recheck(scene, plan)
+    doc: dict[str, Any] = {
+        "feasible": plan.feasible,
+        "reason": plan.reason,
+        "task": {
+            "object_pos_m": list(args.object_pos),
+            "object_diameter_m": args.object_diameter,
+            "obstacles_m": [list(o) for o in args.obstacle],
+            "seed": args.seed,
+        },
+        "plan": {
+            "joint_names": list(JOINT_NAMES),
+            "start_deg": np.degrees(plan.start).round(4).tolist(),
+            "goal_deg": np.degrees(plan.goal).round(4).tolist(),
+            "via_deg": np.degrees(plan.via).round(4).tolist(),
+            "movement_time_units": plan.movement_time,
+            "duration_s": trajectory.duration,
+            "planning_s": plan.planning_s,
+            "postures_evaluated": plan.postures_evaluated,
+            "collision_queries": plan.collision_queries,
+            "deadline_before": plan.deadline_before,
+            "deadline_after": plan.deadline_after,
+            "goal_source": list(plan.goal_source),
+            "via_source": plan.via_source,
+            "levels": [[n, v] for n, v in plan.levels],
+            "params": {k: v for k, v in dataclasses.asdict(params).items()},
+        },
+        "collision": {
+            "min_distance_mm": clearance.min_distance * 1000,
+            "deepest_penetration_mm": clearance.deepest_penetration * 1000,
+            "closest_pair": list(clearance.pair),
+            "samples": clearance.samples,
+            "planner_moments": plan.moments_checked,
+        },
+        "outputs": {},
+    }
+    if not plan.feasible:
+        from prehension.measures import kinematics_summary
+
+        doc["kinematics"] = kinematics_summary(trajectory)
+        _write_json(doc, json_path)
+        print(f"grasp_demo: infeasible: {plan.reason} (record: {json_path})", file=sys.stderr)
+        return 1
+
+    from prehension.measures import summary
+    from prehension.simulate import replay
+
+    record = replay(scene, trajectory)
+    doc.update(summary(record))
+    if not args.no_video:
+        from prehension.plots import kinematic_plots
+        from prehension.render import RenderSettings, render_video, timelapse_still
+
+        settings = RenderSettings(
+            width=args.width, height=args.height, camera=args.camera, slow_motion=args.slow_motion
+        )
+        video = render_video(scene, record, out / "grasp.mp4", settings)
+        still = timelapse_still(scene, record, out / "grasp_still.png")
+        plots = kinematic_plots(record, out / "grasp_kinematics.png")
+        doc["outputs"] = {"video": str(video), "still": str(still), "plots": str(plots)}
+    doc["outputs"]["json"] = str(json_path)
+    _write_json(doc, json_path)
+    for name, path in doc["outputs"].items():
+        print(f"{name:>6}: {path}")
+    phys = doc.get("physics", {})
+    print(
+        f"planned in {plan.planning_s:.2f} s; pads in contact: {phys.get('pads_in_contact')}; "
+        f"slip {phys.get('transport_slip_mm')} mm; tracking {phys.get('tracking_rms_deg')} deg RMS"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,209 @@
+"""Costs, elimination by aspects, posture memory, diffusion and the planner on real MuJoCo."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from prehension.constraints import Constraint, Hierarchy
+from prehension.costs import common_time, optimal_time, travel_cost
+from prehension.errors import InvalidInputError, MemoryFileError
+from prehension.grasp import ApertureMatch, GraspOnTarget, PointAt
+from prehension.memory import PostureMemory
+from prehension.model import Arm
+from prehension.planner import Planner, PlannerParams
+from prehension.scene import Cylinder, compose, default_scene_spec
+from prehension.search import next_deadline, shell_offsets, shell_size
+
+
+class Column(Constraint):
+    """A synthetic level: the value is one column of the 'posture'."""
+
+    def __init__(self, col: int, kind: str = "requirement", expensive: bool = False) -> None:
+        self.col, self.kind, self.expensive = col, kind, expensive  # type: ignore[assignment]
+        self.name = f"col{col}"
+        self.calls = 0
+
+    def evaluate(self, postures: np.ndarray) -> np.ndarray:
+        self.calls += len(postures)
+        return postures[:, self.col].copy()
+
+
+def test_costs_equations() -> None:
+    assert optimal_time(0.0, 2.0) == pytest.approx(0.0)
+    assert optimal_time(np.e - 1, 1.5) == pytest.approx(1.5)
+    alpha, k = np.array([10.0, 0.0, 30.0]), np.array([1.0, 1.0, 0.5])
+    t = common_time(alpha, k)
+    w = k * alpha
+    assert t == pytest.approx((w * k * np.log(alpha + 1)).sum() / w.sum())
+    # Eq. 6 minimises eq. 3 over the common time.
+    ts = np.linspace(0, 10, 2001)
+    costs = [float(travel_cost(alpha, k, float(x))) for x in ts]
+    assert ts[int(np.argmin(costs))] == pytest.approx(float(t), abs=0.01)
+    assert float(travel_cost(alpha, k, None)) == pytest.approx(min(costs), rel=1e-4)
+
+
+@pytest.mark.parametrize("lazy", [False, True])
+def test_elimination_by_aspects_lower_level_never_overrides(lazy: bool) -> None:
+    rng = np.random.default_rng(0)
+    h = Hierarchy([Column(0, expensive=lazy), Column(1), Column(2, kind="cost")])
+    # Candidate 0 wins level 1 outright even though it is worst on the lower levels.
+    cands = np.array([[0.0, 5.0, 9.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]])
+    assert h.select(cands, rng).index == 0
+    # Among level-1 ties, level 2 decides; then the cost.
+    cands = np.array([[0.0, 0.3, 1.0], [0.0, 0.0, 5.0], [0.0, 0.0, 2.0], [1.0, 0.0, 0.0]])
+    choice = h.select(cands, rng)
+    assert choice.index == 2 and choice.acceptable
+    full = h.evaluate_all(cands)
+    assert h.rank(full, rng)[0] == 2
+
+
+def test_lazy_selection_matches_full_ranking_and_saves_work() -> None:
+    rng = np.random.default_rng(1)
+    cands = rng.random((400, 3))
+    cands[:, 0] = np.where(rng.random(400) < 0.7, 0.0, cands[:, 0])
+    lazy = Column(0, expensive=True)
+    h = Hierarchy([lazy, Column(1, kind="cost")])
+    choice = h.select(cands, np.random.default_rng(5))
+    order = np.lexsort((cands[:, 1], cands[:, 0]))
+    assert choice.index == order[0]
+    assert lazy.calls < len(cands) / 4
+
+
+def test_ties_broken_by_the_seeded_generator() -> None:
+    h = Hierarchy([Column(0)])
+    cands = np.zeros((50, 1))
+    a = [h.select(cands, np.random.default_rng(s)).index for s in range(20)]
+    b = [h.select(cands, np.random.default_rng(s)).index for s in range(20)]
+    assert a == b and len(set(a)) > 5
+
+
+def test_shells_are_chebyshev_and_sampled_when_large() -> None:
+    rng = np.random.default_rng(0)
+    off = shell_offsets(2, 3, 10_000, rng)
+    assert len(off) == shell_size(2, 3) == 98
+    assert np.all(np.abs(off).max(axis=1) == 2) and len(np.unique(off, axis=0)) == 98
+    big = shell_offsets(7, 9, 256, rng)
+    assert big.shape == (256, 9) and np.all(np.abs(big).max(axis=1) == 7)
+
+
+def test_deadline_rule() -> None:
+    assert next_deadline(15, 3, True, 100) == 14
+    assert next_deadline(15, 15, True, 100) == 16
+    assert next_deadline(15, 2, False, 100) == 16
+    assert next_deadline(0, 0, True, 100) == 1
+    assert next_deadline(100, 100, True, 100) == 100
+    assert next_deadline(1, 0, True, 10) == 0
+
+
+def test_memory_round_trip_and_bad_files(tmp_path) -> None:
+    arm = Arm.load()
+    mem = PostureMemory.seeded(arm.lower, arm.upper, np.random.default_rng(0), capacity=5)
+    mem.add(arm.home)
+    assert len(mem) == 5 and np.array_equal(mem.array()[-1], arm.home)
+    path = mem.save(tmp_path / "memory.json")
+    back = PostureMemory.load(path)
+    assert np.array_equal(back.array(), mem.array()) and back.capacity == 5
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(MemoryFileError, match="corrupt"):
+        PostureMemory.load(tmp_path / "bad.json")
+    doc = json.loads(path.read_text())
+    doc["joint_names"] = doc["joint_names"][:-1]
+    (tmp_path / "other.json").write_text(json.dumps(doc))
+    with pytest.raises(MemoryFileError, match="joints"):
+        PostureMemory.load(tmp_path / "other.json")
+    with pytest.raises(MemoryFileError, match="not found"):
+        PostureMemory.load(tmp_path / "missing.json")
+    assert not list(tmp_path.glob(".memory.json.*"))
+
+
+def test_hand_built_constraints() -> None:
+    arm = Arm.load()
+    q = arm.home[None, :]
+    width = float(arm.aperture(q)[0])
+    assert ApertureMatch(arm, width - 0.002, 0.001, 0.004).evaluate(q)[0] == 0.0
+    assert ApertureMatch(arm, width, 0.001, 0.004).evaluate(q)[0] == pytest.approx(0.001)
+    centre = arm.grasp_point(q)[0]
+    assert GraspOnTarget(arm, centre, 0.002).evaluate(q)[0] == 0.0
+    assert GraspOnTarget(arm, centre + [0.0, 0.01], 0.002).evaluate(q)[0] == pytest.approx(0.008)
+    tip = arm.planar(q).index_tip[0]
+    assert PointAt(arm, "index_tip", tip).evaluate(q)[0] == 0.0
+    with pytest.raises(InvalidInputError, match="index_tip"):
+        PointAt(arm, "elbow_tip", tip)
+
+
+def test_params_validation() -> None:
+    with pytest.raises(InvalidInputError, match="grain"):
+        PlannerParams(grain=0)
+    with pytest.raises(InvalidInputError, match=r"deadline.*\[0, 10\]"):
+        PlannerParams(grain=0.1, deadline=15)
+    with pytest.raises(InvalidInputError, match="shoulder"):
+        PlannerParams(expense=(-1,) + (1,) * 8)
+
+
+@pytest.fixture(scope="module")
+def default_plan():
+    scene = compose(default_scene_spec())
+    planner = Planner(PlannerParams(), rng=np.random.default_rng(0))
+    return scene, planner, planner.plan(scene)
+
+
+def test_default_grasp_is_feasible_clear_and_straddles(default_plan) -> None:
+    scene, planner, plan = default_plan
+    assert plan.feasible, plan.reason
+    arm = scene.arm
+    width = scene.target.width
+    assert 0.001 - 1e-9 <= float(arm.aperture(plan.goal)) - width <= 0.004 + 1e-9
+    assert np.linalg.norm(arm.grasp_point(plan.goal) - scene.target.centre) <= 0.002
+    assert planner.checker(scene).min_distance(plan.goal) >= 0.0
+    dense = planner.recheck(scene, plan)
+    assert dense.samples == 10 * plan.moments_checked
+    assert dense.deepest_penetration <= 0.0005
+    # The straight movement collides here, so the plan makes a detour.
+    assert not np.array_equal(plan.via, plan.start)
+    assert plan.trajectory.position(plan.trajectory.duration).tolist() == plan.goal.tolist()
+
+
+def test_same_seed_same_plan() -> None:
+    scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.04))
+    a = Planner(PlannerParams(deadline=6), rng=np.random.default_rng(7)).plan(scene)
+    b = Planner(PlannerParams(deadline=6), rng=np.random.default_rng(7)).plan(scene)
+    assert np.array_equal(a.goal, b.goal) and np.array_equal(a.via, b.via)
+    assert a.levels == b.levels and a.postures_evaluated == b.postures_evaluated
+
+
+def test_practice_lowers_the_deadline_and_an_infeasible_task_raises_it() -> None:
+    scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
+    planner = Planner(PlannerParams(deadline=8), rng=np.random.default_rng(0))
+    deadlines = []
+    for _ in range(4):
+        plan = planner.plan(scene)
+        deadlines.append(plan.deadline_after)
+    assert deadlines[-1] < 8
+    # Out of reach: reported infeasible, the deadline rises.
+    far = compose(Cylinder(pos=(-0.55, 0.75), diameter=0.05))
+    before = planner.deadline
+    bad = planner.plan(far)
+    assert not bad.feasible and "grasp point" in bad.reason
+    assert planner.deadline == before + 1
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="not reproduced yet: with the grasp point pinned to the object (constraint 5) and a "
+    "sub-grain refinement, the arm's goal has too little freedom for its cost level to trade "
+    "shoulder for elbow on these tasks; see the notes on issue 3",
+)
+def test_expense_reduces_that_joints_displacement() -> None:
+    """The 1995 compensation result on a small grid of tasks (arm goal only)."""
+    moved = {1.0: [], 3.0: []}
+    for pos in [(-0.05, 0.45), (0.05, 0.5), (0.1, 0.4)]:
+        scene = compose(Cylinder(pos=pos, diameter=0.04))
+        for k in moved:
+            expense = (k, 1.0, 1.0, 1, 1, 1, 1, 1, 1)
+            params = PlannerParams(expense=expense, deadline=10, via_rounds=1)
+            plan = Planner(params, rng=np.random.default_rng(0)).plan(scene)
+            moved[k].append(abs(plan.goal[0] - plan.start[0]))
+    assert np.mean(moved[3.0]) < np.mean(moved[1.0])
