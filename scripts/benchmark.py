@@ -64,14 +64,18 @@ def main() -> None:
         plan = planner.plan(scene)
         total = (time.perf_counter() - t0) * 1000
         goal_ms.append(total)
-        goal_only.append(total * (1 - plan.via_postures_evaluated / max(1, plan.postures_evaluated)))
+        goal_only.append(
+            total * (1 - plan.via_postures_evaluated / max(1, plan.postures_evaluated))
+        )
         per_posture.append(plan.planning_s / max(1, plan.postures_evaluated) * 1e6)
     out["goal_plan_ms_median"] = statistics.median(goal_only)
     out["default_grasp_plan_ms_median"] = statistics.median(goal_ms)
     out["posture_eval_us"] = statistics.median(per_posture)
     out["posture_eval_to_naive_ratio"] = out["posture_eval_us"] / out["naive_loop_us"]
 
-    obstacle = compose(Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(0.02, 0.37), diameter=0.03)])
+    obstacle = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(0.02, 0.37), diameter=0.03)]
+    )
     grasp_ms, feasible = [], 0
     for seed in range(reps):
         plan = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(obstacle)
@@ -93,7 +97,9 @@ def main() -> None:
 
         record = replay(scene, plan.trajectory)
         with tempfile.TemporaryDirectory() as tmp:
-            r = benchmark_video(scene, record, Path(tmp), RenderSettings(width=640, height=480), repeats=3)
+            r = benchmark_video(
+                scene, record, Path(tmp), RenderSettings(width=640, height=480), repeats=3
+            )
         out["video_fps"] = r["video_fps"]
         out["raw_render_fps"] = r["raw_render_fps"]
         out["video_to_raw_ratio"] = r["ratio"]

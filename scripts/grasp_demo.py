@@ -43,36 +43,73 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     task = p.add_argument_group("task")
-    task.add_argument("--object-pos", nargs=2, type=float, metavar=("X", "Y"),
-                      default=list(DEFAULT_OBJECT_POS), help="object centre on the table [m]")
-    task.add_argument("--object-diameter", type=float, metavar="D",
-                      default=DEFAULT_OBJECT_DIAMETER, help="object diameter [m]")
-    task.add_argument("--obstacle", nargs=3, type=float, action="append", default=[],
-                      metavar=("X", "Y", "R"),
-                      help="a cylindrical obstacle at (X, Y) with radius R [m]; repeatable")
+    task.add_argument(
+        "--object-pos",
+        nargs=2,
+        type=float,
+        metavar=("X", "Y"),
+        default=list(DEFAULT_OBJECT_POS),
+        help="object centre on the table [m]",
+    )
+    task.add_argument(
+        "--object-diameter",
+        type=float,
+        metavar="D",
+        default=DEFAULT_OBJECT_DIAMETER,
+        help="object diameter [m]",
+    )
+    task.add_argument(
+        "--obstacle",
+        nargs=3,
+        type=float,
+        action="append",
+        default=[],
+        metavar=("X", "Y", "R"),
+        help="a cylindrical obstacle at (X, Y) with radius R [m]; repeatable",
+    )
     model = p.add_argument_group("model (article Table 1)")
-    model.add_argument("--expense", nargs=3, type=float, metavar=("S", "E", "W"),
-                       default=list(DEFAULT_EXPENSE[:3]),
-                       help="expense factors of shoulder, elbow, wrist (fingers 1)")
-    model.add_argument("--grain", type=float, default=0.01, help="1/g, lattice step [fraction of range]")
+    model.add_argument(
+        "--expense",
+        nargs=3,
+        type=float,
+        metavar=("S", "E", "W"),
+        default=list(DEFAULT_EXPENSE[:3]),
+        help="expense factors of shoulder, elbow, wrist (fingers 1)",
+    )
+    model.add_argument(
+        "--grain", type=float, default=0.01, help="1/g, lattice step [fraction of range]"
+    )
     model.add_argument("--deadline", type=int, default=15, help="initial deadline [search cycles]")
     model.add_argument("--memory", type=int, default=200, help="postures kept in memory (m)")
-    model.add_argument("--instructed-time", type=float, default=100.0,
-                       help="instructed movement time [time units]; 0 uses the optimal time (eq. 6)")
-    model.add_argument("--duration", type=float, default=1.0,
-                       help="physical duration of the movement [s]")
+    model.add_argument(
+        "--instructed-time",
+        type=float,
+        default=100.0,
+        help="instructed movement time [time units]; 0 uses the optimal time (eq. 6)",
+    )
+    model.add_argument(
+        "--duration", type=float, default=1.0, help="physical duration of the movement [s]"
+    )
     model.add_argument("--seed", type=int, default=0, help="seed of every random choice")
     out = p.add_argument_group("output")
     out.add_argument("--out", type=Path, default=REPO / "renders", help="output folder")
-    out.add_argument("--json", type=Path, default=None,
-                     help="path of the JSON record [default: OUT/grasp.json]")
-    out.add_argument("--no-video", action="store_true",
-                     help="planning, physics and measures only: no video, still or plots")
+    out.add_argument(
+        "--json", type=Path, default=None, help="path of the JSON record [default: OUT/grasp.json]"
+    )
+    out.add_argument(
+        "--no-video",
+        action="store_true",
+        help="planning, physics and measures only: no video, still or plots",
+    )
     out.add_argument("--width", type=int, default=640, help="video width [px]")
     out.add_argument("--height", type=int, default=480, help="video height [px]")
     out.add_argument("--camera", default="oblique", help="camera: top, oblique or side")
-    out.add_argument("--slow-motion", type=float, default=1.0,
-                     help="slow-motion factor of the video (1: real time)")
+    out.add_argument(
+        "--slow-motion",
+        type=float,
+        default=1.0,
+        help="slow-motion factor of the video (1: real time)",
+    )
     return p.parse_args(argv)
 
 
@@ -100,7 +137,9 @@ def main(argv: list[str] | None = None) -> int:
         if not (np.isfinite(args.duration) and 0.05 <= args.duration <= 60.0):
             raise PrehensionError(f"--duration: must be in [0.05, 60] s, got {args.duration}")
         obstacles = tuple(Cylinder(pos=(x, y), diameter=2 * r) for x, y, r in args.obstacle)
-        scene = compose(Cylinder(pos=tuple(args.object_pos), diameter=args.object_diameter), obstacles)
+        scene = compose(
+            Cylinder(pos=tuple(args.object_pos), diameter=args.object_diameter), obstacles
+        )
         planner = Planner(params, rng=np.random.default_rng(args.seed))
         plan = planner.plan(scene)
     except PrehensionError as exc:

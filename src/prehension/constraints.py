@@ -106,9 +106,7 @@ class Hierarchy:
 
     def acceptable(self, values: NDArray[np.float64]) -> bool:
         """Whether a full value vector meets every requirement."""
-        return all(
-            bool(c.satisfied(np.asarray(values[i]))) for i, c in enumerate(self.constraints)
-        )
+        return all(bool(c.satisfied(np.asarray(values[i]))) for i, c in enumerate(self.constraints))
 
     def evaluate_all(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every level for every posture, shape (n, levels) (no laziness; for tests, reports)."""
@@ -212,4 +210,3 @@ class Cost(Constraint):
 def as_key(values: NDArray[np.float64], tie: float) -> tuple[float, ...]:
     """A lexicographic key from level values and a tie-break."""
     return (*np.asarray(values, dtype=float).tolist(), float(tie))
-

@@ -53,7 +53,11 @@ def travel_cost(
         instructed_time: the common time [time units]; ``None`` uses the optimal common time
             of eq. 6 for each posture.
     """
-    t = common_time(alpha, k) if instructed_time is None else np.full(np.shape(alpha)[:-1], instructed_time)
+    t = (
+        common_time(alpha, k)
+        if instructed_time is None
+        else np.full(np.shape(alpha)[:-1], instructed_time)
+    )
     return np.asarray(joint_costs(alpha, k, t).sum(axis=-1))
 
 

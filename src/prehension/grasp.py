@@ -170,7 +170,12 @@ class PointAt(Requirement):
 
         if point not in self.POINTS:
             raise InvalidInputError("point", f"must be one of {list(self.POINTS)}, got {point!r}")
-        self.arm, self.point, self.target, self.tolerance = arm, point, np.asarray(target), tolerance
+        self.arm, self.point, self.target, self.tolerance = (
+            arm,
+            point,
+            np.asarray(target),
+            tolerance,
+        )
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         xy = getattr(self.arm.planar(postures), self.point)
@@ -291,7 +296,9 @@ class ViaCost(Cost):
 
     name = "via travel cost"
 
-    def __init__(self, start: NDArray[np.float64], expense: NDArray[np.float64], time: float) -> None:
+    def __init__(
+        self, start: NDArray[np.float64], expense: NDArray[np.float64], time: float
+    ) -> None:
         self.start, self.k, self.time = np.asarray(start), np.asarray(expense), time
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:

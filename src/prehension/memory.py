@@ -104,7 +104,8 @@ class PostureMemory:
             raise MemoryFileError(f"{path} is not a prehension posture memory file")
         if doc.get("joint_names") != list(JOINT_NAMES):
             raise MemoryFileError(
-                f"{path} was saved for joints {doc.get('joint_names')}, expected {list(JOINT_NAMES)}"
+                f"{path} was saved for joints {doc.get('joint_names')}, "
+                f"expected {list(JOINT_NAMES)}"
             )
         try:
             arr = np.asarray(doc["postures_rad"], dtype=np.float64).reshape(-1, len(JOINT_NAMES))

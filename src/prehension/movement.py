@@ -34,7 +34,9 @@ PROFILES: tuple[str, ...] = ("2001", "1995")
 SECONDS_PER_UNIT = 0.01
 
 
-def main_fraction(u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def main_fraction(
+    u: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Main movement (eq. 15): position fraction and its first two derivatives in ``u``."""
     t = math.pi * np.asarray(u, dtype=np.float64)
     s = np.sin(t)
@@ -44,7 +46,9 @@ def main_fraction(u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64
     return pos, vel, acc
 
 
-def via_offset(u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def via_offset(
+    u: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Via back-and-forth (eq. 14): offset ``sin^3(pi u)`` and its first two derivatives."""
     t = math.pi * np.asarray(u, dtype=np.float64)
     s, c = np.sin(t), np.cos(t)
@@ -54,7 +58,9 @@ def via_offset(u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], 
     return pos, vel, acc
 
 
-def fraction_1995(u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def fraction_1995(
+    u: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The 1995 profile (eqs. 11-13) normalised to run from 0 to 1 over ``u`` in [0, 1].
 
     ``v(u) = (1 + sin(pi (3/2 + 2u))) / 2``, integrated; the integral over [0, 1] is 1/2, so
@@ -98,7 +104,9 @@ class Trajectory:
         v.positive("movement_time", self.movement_time, unit="time units")
         v.positive("seconds_per_unit", self.seconds_per_unit, unit="s")
         if self.profile not in PROFILES:
-            raise v.InvalidInputError("profile", f"must be one of {list(PROFILES)}, got {self.profile!r}")
+            raise v.InvalidInputError(
+                "profile", f"must be one of {list(PROFILES)}, got {self.profile!r}"
+            )
         if self.profile == "1995" and not np.array_equal(self.via, self.start):
             raise v.InvalidInputError("via", "the 1995 profile has no via movement; pass via=start")
 
@@ -113,7 +121,14 @@ class Trajectory:
     ) -> Trajectory:
         """A movement with no detour (the via is the start)."""
         s = np.asarray(start, dtype=np.float64)
-        return cls(s, np.asarray(goal, dtype=np.float64), s.copy(), movement_time, seconds_per_unit, profile)
+        return cls(
+            s,
+            np.asarray(goal, dtype=np.float64),
+            s.copy(),
+            movement_time,
+            seconds_per_unit,
+            profile,
+        )
 
     @property
     def duration(self) -> float:

@@ -92,7 +92,9 @@ class PlannerParams:
         v.integer("deadline", self.deadline, 0, self.g)
         v.integer("memory", self.memory, 1, 100_000)
         if self.instructed_time is not None:
-            v.in_range("instructed_time", self.instructed_time, 0.0, 1e6, unit="time units", low_open=True)
+            v.in_range(
+                "instructed_time", self.instructed_time, 0.0, 1e6, unit="time units", low_open=True
+            )
         k = v.vector("expense", self.expense, len(JOINT_NAMES))
         for i, x in enumerate(k):
             v.in_range(f"expense[{i}] ({JOINT_NAMES[i]})", x, 0.0, 100.0, low_open=True)
@@ -240,8 +242,17 @@ class Planner:
         cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
         cands[1:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
         hand_out = diffuse(
-            hand, retrieve(hand, cands, self.rng), FINGER_JOINTS, step, arm.lower, arm.upper,
-            self.deadline, self.rng, p.shell_budget, p.coupled, retrieved=len(cands),
+            hand,
+            retrieve(hand, cands, self.rng),
+            FINGER_JOINTS,
+            step,
+            arm.lower,
+            arm.upper,
+            self.deadline,
+            self.rng,
+            p.shell_budget,
+            p.coupled,
+            retrieved=len(cands),
         )
         fingers = hand_out.choice.posture[list(FINGER_JOINTS)]
 
@@ -257,8 +268,17 @@ class Planner:
         cands[1:, ARM_JOINTS] = stored[:, ARM_JOINTS]
         cands[:, FINGER_JOINTS] = fingers
         arm_out = diffuse(
-            arm_h, retrieve(arm_h, cands, self.rng), ARM_JOINTS, step, arm.lower, arm.upper,
-            self.deadline, self.rng, p.shell_budget, False, retrieved=len(cands),
+            arm_h,
+            retrieve(arm_h, cands, self.rng),
+            ARM_JOINTS,
+            step,
+            arm.lower,
+            arm.upper,
+            self.deadline,
+            self.rng,
+            p.shell_budget,
+            False,
+            retrieved=len(cands),
         )
         goal_choice = arm_out.choice
         goal = goal_choice.posture.copy()
@@ -277,7 +297,11 @@ class Planner:
 
         # Movement time: instructed, or eq. 6 over all joints.
         alpha = displacement_deg(goal, q0)
-        T = float(p.instructed_time) if p.instructed_time is not None else float(common_time(alpha, k))
+        T = (
+            float(p.instructed_time)
+            if p.instructed_time is not None
+            else float(common_time(alpha, k))
+        )
         T = max(T, 1e-6)
 
         # 7: the via posture.
@@ -293,19 +317,38 @@ class Planner:
             vcands = np.vstack((q0[None, :], approach_vias(arm, q0, goal), vstore))
             best_via = retrieve(via_h, vcands, self.rng)
             via_out = diffuse(
-                via_h, best_via, range(9), step, arm.lower, arm.upper, self.via_deadline,
-                self.rng, p.shell_budget, p.coupled, retrieved=len(vcands),
+                via_h,
+                best_via,
+                range(9),
+                step,
+                arm.lower,
+                arm.upper,
+                self.via_deadline,
+                self.rng,
+                p.shell_budget,
+                p.coupled,
+                retrieved=len(vcands),
             )
             rounds, evaluated_so_far = 1, via_out.evaluated
             while not via_out.choice.acceptable and rounds < p.via_rounds:
                 # Re-plan from the least colliding via found so far (see PlannerParams).
                 via_out = diffuse(
-                    via_h, via_out.choice, range(9), step, arm.lower, arm.upper,
-                    self.via_deadline, self.rng, p.shell_budget, p.coupled,
+                    via_h,
+                    via_out.choice,
+                    range(9),
+                    step,
+                    arm.lower,
+                    arm.upper,
+                    self.via_deadline,
+                    self.rng,
+                    p.shell_budget,
+                    p.coupled,
                 )
                 rounds += 1
                 evaluated_so_far += via_out.evaluated
-            via_out = SearchOutcome(via_out.choice, via_out.shell, evaluated_so_far, via_out.deadline)
+            via_out = SearchOutcome(
+                via_out.choice, via_out.shell, evaluated_so_far, via_out.deadline
+            )
             via = via_out.choice.posture.copy()
             via_ok = via_out.choice.acceptable
             via_cycles, via_eval = via_out.deadline * rounds, via_out.evaluated
@@ -335,9 +378,11 @@ class Planner:
         feasible = not reason
         if feasible:
             memory.add(goal)
-        levels = tuple(zip(hand_names, hand_out.choice.values.tolist())) + tuple(
-            zip(arm_names, goal_choice.values.tolist())
-        ) + (("movement clear", 0.0 if via_ok else 1.0),)
+        levels = (
+            tuple(zip(hand_names, hand_out.choice.values.tolist()))
+            + tuple(zip(arm_names, goal_choice.values.tolist()))
+            + (("movement clear", 0.0 if via_ok else 1.0),)
+        )
         evaluated = hand_out.evaluated + arm_out.evaluated + via_eval
         return Plan(
             feasible=feasible,
