@@ -177,11 +177,12 @@ def test_same_seed_same_plan() -> None:
 def test_practice_lowers_the_deadline_and_an_infeasible_task_raises_it() -> None:
     scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
     planner = Planner(PlannerParams(deadline=8), rng=np.random.default_rng(0))
-    deadlines = []
-    for _ in range(4):
-        plan = planner.plan(scene)
-        deadlines.append(plan.deadline_after)
-    assert deadlines[-1] < 8
+    plans = [planner.plan(scene) for _ in range(12)]
+    deadlines = [p.deadline_after for p in plans]
+    # Practice: after the first trials the deadline falls steadily, and so does the cost.
+    assert deadlines[-1] < 8 and deadlines[-1] < max(deadlines) - 3
+    assert all(b < a for a, b in zip(deadlines[-5:], deadlines[-4:]))
+    assert plans[-1].travel_cost < 0.8 * plans[0].travel_cost
     # Out of reach: reported infeasible, the deadline rises.
     far = compose(Cylinder(pos=(-0.55, 0.75), diameter=0.05))
     before = planner.deadline
@@ -190,20 +191,47 @@ def test_practice_lowers_the_deadline_and_an_infeasible_task_raises_it() -> None
     assert planner.deadline == before + 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="not reproduced yet: with the grasp point pinned to the object (constraint 5) and a "
-    "sub-grain refinement, the arm's goal has too little freedom for its cost level to trade "
-    "shoulder for elbow on these tasks; see the notes on issue 3",
-)
 def test_expense_reduces_that_joints_displacement() -> None:
-    """The 1995 compensation result on a small grid of tasks (arm goal only)."""
-    moved = {1.0: [], 3.0: []}
-    for pos in [(-0.05, 0.45), (0.05, 0.5), (0.1, 0.4)]:
+    """The 1995 compensation result on a grid of tasks: a dearer elbow moves less.
+
+    (With the grasp point pinned to the object the shoulder's displacement is nearly fixed by
+    the target, so the elbow and the wrist are the joints that trade.)
+    """
+    moved: dict[float, list[float]] = {1.0: [], 3.0: []}
+    for pos in [(-0.05, 0.45), (0.05, 0.5), (0.1, 0.4), (-0.1, 0.4)]:
         scene = compose(Cylinder(pos=pos, diameter=0.04))
         for k in moved:
-            expense = (k, 1.0, 1.0, 1, 1, 1, 1, 1, 1)
-            params = PlannerParams(expense=expense, deadline=10, via_rounds=1)
+            params = PlannerParams(expense=(1.0, k, 1.0, 1, 1, 1, 1, 1, 1), via_rounds=1)
             plan = Planner(params, rng=np.random.default_rng(0)).plan(scene)
-            moved[k].append(abs(plan.goal[0] - plan.start[0]))
-    assert np.mean(moved[3.0]) < np.mean(moved[1.0])
+            moved[k].append(abs(plan.goal[1] - plan.start[1]))
+    assert all(b <= a + 1e-9 for a, b in zip(moved[1.0], moved[3.0]))
+    assert np.mean(moved[3.0]) < 0.9 * np.mean(moved[1.0])
+
+
+def test_intermediate_obstacle_needs_and_gets_a_detour() -> None:
+    """The article's Fig. 11 kind: an obstacle between the hand and the object."""
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
+    )
+    planner = Planner(PlannerParams(), rng=np.random.default_rng(0))
+    plan = planner.plan(scene)
+    assert plan.feasible, plan.reason
+    straight = planner.checker(scene)
+    from prehension.movement import Trajectory
+
+    direct = Trajectory.direct(plan.start, plan.goal)
+    assert min(straight.min_distance(q) for q in direct.moments(100)) < 0  # it was in the way
+    assert not np.array_equal(plan.via, plan.start)
+    dense = planner.recheck(scene, plan)
+    assert dense.deepest_penetration <= 0.0005 and dense.min_distance > -0.0005
+
+
+def test_free_movement_keeps_the_start_as_via() -> None:
+    scene = compose(default_scene_spec())
+    goal = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene).goal
+    start = goal.copy()
+    start[3] += np.radians(10)  # the hand open a little wider, right at the object
+    free = compose(default_scene_spec().target, start=scene.arm.clip(start))
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(free)
+    assert plan.feasible and plan.via_source == "start"
+    assert np.array_equal(plan.via, plan.start)

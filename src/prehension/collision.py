@@ -86,6 +86,7 @@ class CollisionChecker:
         self.extra[np.ix_(others, obj)] = grip_clearance
         self.extra[np.ix_(obj, others)] = grip_clearance
         self.calls = 0
+        self._object_moved = False
 
     def _distances(self, pairs: NDArray[np.bool_]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
         d = self.data
@@ -102,7 +103,9 @@ class CollisionChecker:
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` and the object at its place on the table."""
         self.data.qpos[self.qpos_adr] = posture
-        self.data.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
+        if self._object_moved:
+            self.data.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
+            self._object_moved = False
 
     def min_distance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed distance of the body to anything at ``posture`` [m] (<= margin)."""
@@ -130,6 +133,7 @@ class CollisionChecker:
         """
         d = self.data
         d.qpos[self.qpos_adr] = posture
+        self._object_moved = True
         a = self.obj_adr
         d.qpos[a : a + 2] = object_xy
         d.qpos[a + 2] = self.home_object[2]

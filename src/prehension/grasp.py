@@ -217,6 +217,8 @@ class MovementClear(Requirement):
         self.main = main_fraction(self.u)[0]
         self.via = via_offset(self.u)[0]
         self.max_clearance = max_clearance
+        self.span = self.goal - self.start
+        self.reach = arm.distal_reach
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self.moments_checked = 0
@@ -229,27 +231,30 @@ class MovementClear(Requirement):
             + (via - self.start) * self.via[:, None]
         )
 
-    def clearance(self, moments: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Required clearance at each moment [m], shape (g,).
+    def moment(self, via: NDArray[np.float64], i: int) -> NDArray[np.float64]:
+        """Posture at moment ``i`` (0 .. g-1; -1 is the start) of the movement through ``via``."""
+        if i < 0:
+            return self.start
+        return np.asarray(self.start + self.span * self.main[i] + (via - self.start) * self.via[i])
 
-        Half of a bound on how far any point of the body moves since the previous moment:
-        each joint's angular step times the reach of everything distal to it.
+    def bound_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        """Cheap, conservative required clearance [m] between two consecutive moments.
+
+        Half of a bound on how far any point of the body moves: each joint's angular step
+        times the reach of everything distal to it.
         """
-        steps = np.abs(np.diff(np.vstack((self.start[None, :], moments)), axis=0))
-        return np.asarray(np.minimum(0.5 * steps @ self.arm.distal_reach, self.max_clearance))
+        return min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance)
 
-    def exact_clearance(self, moments: NDArray[np.float64], i: int) -> float:
-        """Required clearance at moment ``i`` from the chain's actual motion [m].
+    def exact_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        """Required clearance [m] from the chain's actual motion between two moments.
 
-        Half the largest displacement of any joint, tip or pad since the previous moment,
-        plus the thickest capsule's radius times the largest segment rotation.
+        Half the largest displacement of any joint, tip or pad, plus the thickest capsule's
+        radius times the largest segment rotation.
         """
-        prev = self.start if i == 0 else moments[i - 1]
-        pair = np.vstack((prev[None, :], moments[i][None, :]))
-        pts = self.arm.planar(pair)
+        pts = self.arm.planar(np.vstack((prev[None, :], q[None, :])))
         chain = np.concatenate((pts.joints, pts.index_pad[:, None], pts.thumb_pad[:, None]), axis=1)
         move = float(np.linalg.norm(chain[1] - chain[0], axis=-1).max())
-        turn = float(np.abs(np.cumsum(pair[1] - pair[0])).max())
+        turn = float(np.abs(np.cumsum(q - prev)).max())
         return min(0.5 * (move + 0.04 * turn), self.max_clearance)
 
     def violation(self, via: NDArray[np.float64]) -> float:
@@ -259,21 +264,25 @@ class MovementClear(Requirement):
         failing moment ends the check, and its shortfall in clearance [m] (plus 1 mm, so that
         any failure counts) is the value.  Ranking failing vias by it makes the search prefer
         movements that collide less.  A moment is first held to a cheap, conservative bound on
-        the motion since the previous moment (:meth:`clearance`), and only when it fails that
-        to the chain's actual motion (:meth:`exact_clearance`).
+        the motion since the previous moment (:meth:`bound_clearance`), and only when it fails
+        that to the chain's actual motion (:meth:`exact_clearance`).
         """
-        moments = self.postures(via)
-        need = self.clearance(moments)
         order = np.concatenate(([self.killer], self.order[self.order != self.killer]))
-        for n, i in enumerate(order, start=1):
-            dist = self.checker.min_distance(moments[i])
-            if dist < need[i]:
-                exact = self.exact_clearance(moments, int(i))
-                if dist >= exact:
+        for n, i in enumerate(order.tolist(), start=1):
+            q = self.moment(via, i)
+            dist = self.checker.min_distance(q)
+            if dist >= 0.0:
+                prev = self.moment(via, i - 1)
+                if dist >= self.bound_clearance(prev, q):
                     continue
-                self.killer = int(i)
-                self.moments_checked += n
-                return float(exact - dist + 0.001)
+                need = self.exact_clearance(prev, q)
+                if dist >= need:
+                    continue
+            else:
+                need = 0.0
+            self.killer = int(i)
+            self.moments_checked += n
+            return float(need - dist + 0.001)
         self.moments_checked += len(order)
         return 0.0
 

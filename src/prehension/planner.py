@@ -18,7 +18,7 @@ The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +38,7 @@ from prehension.grasp import (
     approach_vias,
 )
 from prehension.memory import PostureMemory
-from prehension.model import ARM_JOINTS, FINGER_JOINTS, JOINT_NAMES
+from prehension.model import ARM_JOINTS, FINGER_JOINTS, JOINT_NAMES, Arm
 from prehension.movement import SECONDS_PER_UNIT, Trajectory
 from prehension.scene import Scene
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
@@ -58,12 +58,16 @@ class PlannerParams:
         instructed_time: the common movement time [time units]; ``None`` uses eq. 6.
         expense: expense factors k of the nine joints (Table 1 order), each in (0, 100].
         seconds_per_unit: physical length of one time unit [s].
-        shell_budget: most postures evaluated per shell (larger shells are sampled).
+        shell_budget: most postures evaluated per shell of the goal searches (larger shells
+            are sampled).
+        via_shell_budget: the same for the via search, whose candidates each cost MuJoCo
+            queries along the movement rather than one.
         coupled: couple index proximal+distal and thumb proximal+distal.
         aperture_margin: allowed excess of the aperture over the object width, (low, high) [m].
         grasp_tolerance: allowed distance of the pads' midpoint from the object centre [m].
-        refine: after the lattice search, move the arm joints off the lattice (least
-            expense-weighted change) to put the grasp point exactly on the object centre.
+        refine: after the lattice search, take the arm's goal off the lattice: the cheapest
+            (constraint 6) clear (constraint 4) arm posture that puts the grasp point exactly on
+            the object's centre with the chosen hand shape (see ``_refine_arm``).
         via_moments: moments checked along the movement; ``None`` uses g (the article).
         goal_clearance: distance the body keeps from everything at the goal [m]; the pads
             end this close to the object, the grip closes them in the physics replay.
@@ -79,6 +83,7 @@ class PlannerParams:
     expense: tuple[float, ...] = DEFAULT_EXPENSE
     seconds_per_unit: float = SECONDS_PER_UNIT
     shell_budget: int = 1024
+    via_shell_budget: int = 128
     coupled: bool = False
     aperture_margin: tuple[float, float] = (0.001, 0.004)
     grasp_tolerance: float = 0.002
@@ -101,6 +106,7 @@ class PlannerParams:
         object.__setattr__(self, "expense", tuple(float(x) for x in k))
         v.positive("seconds_per_unit", self.seconds_per_unit, unit="s")
         v.integer("shell_budget", self.shell_budget, 1, 10_000_000)
+        v.integer("via_shell_budget", self.via_shell_budget, 1, 10_000_000)
         lo, hi = (v.finite(f"aperture_margin[{i}]", x) for i, x in enumerate(self.aperture_margin))
         if not 0.0 <= lo <= hi <= 0.05:
             raise v.InvalidInputError(
@@ -141,8 +147,9 @@ class Plan:
         min_distance: smallest clearance along the movement before the final moment, on
             the planner's own moments [m].
         travel_cost: travel cost of the goal from the start (eqs. 3-6).
-        planning_s: wall time [s].
+        planning_s: wall time of goal and via planning [s].
         refined: whether the arm goal was moved off the lattice.
+        goal_planning_s: wall time of the goal (hand and arm) alone [s].
     """
 
     feasible: bool
@@ -168,7 +175,7 @@ class Plan:
     travel_cost: float
     planning_s: float
     refined: bool = False
-    diagnostics: dict[str, float] = field(default_factory=dict)
+    goal_planning_s: float = 0.0
 
 
 class Planner:
@@ -284,7 +291,9 @@ class Planner:
         goal = goal_choice.posture.copy()
         refined = False
         if p.refine:
-            better = _refine_arm(arm, goal, scene.target.centre, k)
+            better = _refine_arm(
+                arm, goal, scene.target.centre, arm_h.constraints[2], arm_h.constraints[0]
+            )
             if better is not None:
                 vals = arm_h.evaluate_all(better[None, :])[0]
                 if arm_h.acceptable(vals):
@@ -295,6 +304,7 @@ class Planner:
         found_at_deadline = max(hand_out.shell, arm_out.shell)
         self.deadline = next_deadline(self.deadline, found_at_deadline, hand_ok and arm_ok, g)
 
+        t_goal = time.perf_counter()
         # Movement time: instructed, or eq. 6 over all joints.
         alpha = displacement_deg(goal, q0)
         T = (
@@ -325,7 +335,7 @@ class Planner:
                 arm.upper,
                 self.via_deadline,
                 self.rng,
-                p.shell_budget,
+                p.via_shell_budget,
                 p.coupled,
                 retrieved=len(vcands),
             )
@@ -341,7 +351,7 @@ class Planner:
                     arm.upper,
                     self.via_deadline,
                     self.rng,
-                    p.shell_budget,
+                    p.via_shell_budget,
                     p.coupled,
                 )
                 rounds += 1
@@ -363,6 +373,7 @@ class Planner:
         else:
             self.via_deadline = next_deadline(self.via_deadline, 0, True, g)
 
+        t_via = time.perf_counter()
         traj = Trajectory(q0, goal, via, T, p.seconds_per_unit)
         min_dist = _min_distance(checker, clear.postures(via)[:-1])
 
@@ -406,8 +417,9 @@ class Planner:
             via_postures_evaluated=via_eval,
             min_distance=min_dist,
             travel_cost=float(travel_cost(alpha, k, p.instructed_time)),
-            planning_s=time.perf_counter() - t0,
+            planning_s=t_via - t0,
             refined=refined,
+            goal_planning_s=t_goal - t0,
         )
 
     def recheck(self, scene: Scene, plan: Plan, factor: int = 10) -> Clearance:
@@ -434,28 +446,53 @@ def _min_distance(checker: CollisionChecker, postures: NDArray[np.float64]) -> f
 
 
 def _refine_arm(
-    arm, goal: NDArray[np.float64], centre: NDArray[np.float64], k: NDArray[np.float64]
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+    span: float = np.radians(90.0),
+    step: float = np.radians(0.25),
 ) -> NDArray[np.float64] | None:
-    """Gauss-Newton on shoulder, elbow, wrist: grasp point onto ``centre``, least weighted move.
+    """Sub-grain refinement of the arm's goal (constraints 4-6 off the lattice).
 
-    Solves the 2 x 3 linearised problem with expense-weighted minimum norm; a few steps.
-    Returns ``None`` when it leaves the joint limits or does not converge to 0.1 mm.
+    With the hand's shape fixed, the arm postures that put the pads' midpoint exactly on the
+    object's centre form a one-parameter family, indexed by the hand's angle.  This scans the
+    family within ``span`` of the lattice goal's hand angle in steps of ``step``: shoulder
+    and elbow by two-link inverse kinematics (the elbow's positive branch, Table 1), the
+    wrist from the hand angle.  Members within the joint limits are ranked by the arm's
+    travel cost (constraint 6) and the cheapest whose body is clear (constraint 4, MuJoCo) is
+    returned; ``None`` if none is.
     """
-    q = goal.copy()
-    w = 1.0 / np.asarray(k)[list(ARM_JOINTS)]
-    eps = 1e-6
-    for _ in range(8):
-        err = centre - arm.grasp_point(q)
-        if np.linalg.norm(err) < 1e-5:
-            break
-        J = np.empty((2, 3))
-        for c, j in enumerate(ARM_JOINTS):
-            dq = q.copy()
-            dq[j] += eps
-            J[:, c] = (arm.grasp_point(dq) - arm.grasp_point(q)) / eps
-        Jw = J * w
-        step = w * (Jw.T @ np.linalg.solve(Jw @ Jw.T + 1e-12 * np.eye(2), err))
-        q[list(ARM_JOINTS)] += step
-    if np.linalg.norm(centre - arm.grasp_point(q)) > 1e-4 or not bool(arm.in_limits(q)):
+    pts = arm.planar(goal)
+    phi0 = float(pts.hand_angle)
+    c, s_ = np.cos(phi0), np.sin(phi0)
+    rel = arm.grasp_point(goal) - pts.wrist
+    in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
+    phi = phi0 + np.arange(-span, span + step / 2, step)
+    cp, sp = np.cos(phi), np.sin(phi)
+    wrist = centre[None, :] - np.stack(
+        (cp * in_hand[0] - sp * in_hand[1], sp * in_hand[0] + cp * in_hand[1]), axis=1
+    )
+    l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
+    l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
+    d = wrist - arm.shoulder_xy
+    r2 = (d**2).sum(axis=1)
+    cos_e = (r2 - l1**2 - l2**2) / (2 * l1 * l2)
+    ok = np.abs(cos_e) <= 1.0
+    elbow = np.arccos(np.clip(cos_e, -1.0, 1.0))
+    shoulder = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(
+        l2 * np.sin(elbow), l1 + l2 * np.cos(elbow)
+    )
+    shoulder = (shoulder + np.pi) % (2 * np.pi) - np.pi
+    wrist_angle = (phi - shoulder - elbow + np.pi) % (2 * np.pi) - np.pi
+    family = np.repeat(goal[None, :], len(phi), axis=0)
+    family[:, 0], family[:, 1], family[:, 2] = shoulder, elbow, wrist_angle
+    ok &= arm.in_limits(family)
+    family = family[ok]
+    if not len(family):
         return None
-    return q
+    for i in np.argsort(cost.evaluate(family), kind="stable"):
+        if clear.evaluate(family[i : i + 1])[0] == 0.0:
+            return family[i].copy()
+    return None

@@ -8,8 +8,10 @@ compiled once with the largest sizes, so nothing is recompiled per episode.
 
 Tasks:
 
-* ``grasp``: a cylinder of diameter 2.5-10 cm anywhere in a 38 x 10 cm rectangle in front of
-  the hand (the article's Table 2 simulations).
+* ``grasp``: a cylinder of diameter 2.5-10 cm anywhere in a 38 x 10 cm rectangle centred on
+  the body midline, 20-30 cm in front of the resting hand (the article's Table 2 simulations;
+  our reading of its "20 cm in front of the body midline" is the rectangle's near side 20 cm
+  in front of the hand, which itself rests 20 cm from the table's near edge).
 * ``grasp_obstacle``: a cylinder further away with a fixed cylindrical obstacle on the way
   from the hand (the article's Fig. 11).
 * ``reach_behind``: a cylinder 20-40 cm from the hand at 45 degrees to the near edge, behind
@@ -71,7 +73,7 @@ OBSTACLE_DIAMETER_RANGE: tuple[float, float] = (0.03, 0.05)
 #: Where the hand rests at the start (palm centre, SPEC section 2) [m].
 HAND_START_XY: tuple[float, float] = (0.0, 0.2)
 #: ``grasp``: the region the object's centre is drawn from: x min, x max, y min, y max [m]; a
-#: 38 x 10 cm rectangle centred on the body midline (the article's Table 2 simulations).
+#: 38 x 10 cm rectangle centred on the body midline, 20-30 cm in front of the resting hand.
 GRASP_REGION: tuple[float, float, float, float] = (-0.19, 0.19, 0.40, 0.50)
 #: ``reach_behind``: distance from the hand [m] and angle to the near edge [rad].
 BEHIND_DISTANCE: tuple[float, float] = (0.20, 0.40)
