@@ -16,7 +16,7 @@
   </visual>
 
   <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.35 0.45 0.6" rgb2="0.05 0.05 0.1"
+    <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.35 0.45 0.6" rgb2="0.05 0.05 0.1"
              width="256" height="256"/>
     <texture name="wood" type="2d" builtin="checker" rgb1="0.62 0.5 0.36" rgb2="0.58 0.46 0.33"
              width="256" height="256" mark="edge" markrgb="0.5 0.4 0.3"/>

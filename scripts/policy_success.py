@@ -27,10 +27,12 @@ import numpy as np
 from prehension.tasks import ALL_TASKS, PlannerPolicy, load
 
 
-def measure(task: str, episodes: int, seed: int, verbose: bool = False) -> dict[str, float]:
+def measure(
+    task: str, episodes: int, seed: int, attempts: int = 1, verbose: bool = False
+) -> dict[str, float]:
     """Run ``episodes`` seeded episodes of ``task``; return the success and feasibility rates."""
     env = load(task, task_kwargs={"random": np.random.RandomState(seed)})
-    policy = PlannerPolicy(env, rng=np.random.default_rng(seed))
+    policy = PlannerPolicy(env, rng=np.random.default_rng(seed), attempts=attempts)
     successes = feasible = 0
     t0 = time.perf_counter()
     for i in range(episodes):
@@ -42,12 +44,14 @@ def measure(task: str, episodes: int, seed: int, verbose: bool = False) -> dict[
             print(
                 f"  {task} {i:3d}: object at ({lay.object_xy[0]:+.3f}, {lay.object_xy[1]:.3f}) m, "
                 f"{100 * lay.diameter:.1f} cm; feasible={result.feasible} "
-                f"final reward={result.final_reward:.3f} {result.reason}",
+                f"attempts={result.attempts} final reward={result.final_reward:.3f} "
+                f"{result.reason}",
                 flush=True,
             )
     elapsed = time.perf_counter() - t0
     return {
         "episodes": episodes,
+        "attempts": attempts,
         "success_rate": successes / episodes,
         "feasible_rate": feasible / episodes,
         "seconds_per_episode": elapsed / episodes,
@@ -61,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         "--tasks", nargs="+", default=["grasp", "grasp_obstacle"], choices=ALL_TASKS
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--attempts", type=int, default=1, help="plans per episode while infeasible (1-10)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="write the rates as JSON here")
     parser.add_argument("-v", "--verbose", action="store_true")
     args = parser.parse_args(argv)
@@ -68,11 +75,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--episodes must be at least 1")
     rates = {}
     for task in args.tasks:
-        r = measure(task, args.episodes, args.seed, args.verbose)
+        r = measure(task, args.episodes, args.seed, args.attempts, args.verbose)
         rates[task] = r
         print(
             f"{task}: success {100 * r['success_rate']:.0f}% of {args.episodes} episodes "
-            f"(feasible plans {100 * r['feasible_rate']:.0f}%), "
+            f"(feasible plans {100 * r['feasible_rate']:.0f}%, attempts {args.attempts}), "
             f"{r['seconds_per_episode']:.1f} s per episode",
             flush=True,
         )

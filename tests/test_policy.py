@@ -131,6 +131,8 @@ def test_bad_arguments() -> None:
         PlannerPolicy(object(), rng=np.random.default_rng(0))
     with pytest.raises(InvalidInputError, match="rng"):
         PlannerPolicy(env, rng=0)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="attempts"):
+        PlannerPolicy(env, rng=np.random.default_rng(0), attempts=0)
     with pytest.raises(InvalidInputError, match="grip_force"):
         GripParams(grip_force=0.0)
     policy = PlannerPolicy(env, rng=np.random.default_rng(0))

@@ -402,3 +402,43 @@ def approach_vias(
             w[fing_j] = o * w_f
             out.append(arm.clip(start + (goal - start + w) / END_RATIO))
     return np.array(out)
+
+
+def repelled_via(
+    clear: MovementClear,
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    iterations: int = 25,
+    eps: float = 1e-4,
+    via: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """A via posture pushed away from what the compound movement runs into.
+
+    From the start (or ``via``), repeatedly take the moment at which the movement fails,
+    ask MuJoCo for the clearance there and at postures one ``eps`` [rad] away along each
+    joint (a numerical gradient of the distance), and move the via so that this moment
+    clears by its required margin plus 1 mm: the via's influence at moment ``u`` is
+    ``sin^3(pi u)`` (eq. 14), so the via moves by the posture change divided by it.  A
+    candidate for via retrieval, judged by the via hierarchy like any stored via (and then
+    improved by diffusion).
+    """
+    via = clear.start.copy() if via is None else via.copy()
+    for _ in range(iterations):
+        if clear.violation(via) == 0.0:
+            break
+        i = clear.killer
+        q = clear.moment(via, i)
+        dist = clear.checker.min_distance(q)
+        grad = np.empty(len(q))
+        for j in range(len(q)):
+            dq = q.copy()
+            dq[j] += eps
+            grad[j] = (clear.checker.min_distance(dq) - dist) / eps
+        norm2 = float(grad @ grad)
+        weight = float(clear.via[i])
+        if norm2 < 1e-12 or weight < 1e-3:
+            break
+        need = clear.exact_clearance(clear.moment(via, i - 1), q) + 0.001
+        step = (need - dist) * grad / norm2 / weight
+        via = np.clip(via + np.clip(step, -0.3, 0.3), lower, upper)
+    return via

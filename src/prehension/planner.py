@@ -36,6 +36,7 @@ from prehension.grasp import (
     TravelCost,
     ViaCost,
     approach_vias,
+    repelled_via,
 )
 from prehension.memory import PostureMemory
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, JOINT_NAMES, Arm
@@ -261,15 +262,31 @@ class Planner:
             p.coupled,
             retrieved=len(cands),
         )
+        if p.refine and not hand_out.choice.acceptable:
+            lo, hi = p.aperture_margin
+            for excess in (lo + 1e-4, 0.5 * (lo + hi), hi - 1e-4):
+                better_hand = _refine_hand(
+                    arm, hand_out.choice.posture, scene.target.width + excess
+                )
+                if better_hand is None:
+                    continue
+                vals = hand.evaluate_all(better_hand[None, :])[0]
+                if hand.acceptable(vals):
+                    c = hand_out.choice
+                    hand_out = SearchOutcome(
+                        Choice(c.index, better_hand, vals, c.key, True),
+                        hand_out.shell,
+                        hand_out.evaluated,
+                        hand_out.deadline,
+                    )
+                    break
         fingers = hand_out.choice.posture[list(FINGER_JOINTS)]
 
         # 4-6: the arm, with the hand's shape fixed.
+        body_clear = BodyClear(checker, p.goal_clearance)
+        arm_cost = TravelCost(ARM_JOINTS, q0, k, p.instructed_time, "arm travel cost")
         arm_h = Hierarchy(
-            [
-                BodyClear(checker, p.goal_clearance),
-                GraspOnTarget(arm, scene.target.centre, p.grasp_tolerance),
-                TravelCost(ARM_JOINTS, q0, k, p.instructed_time, "arm travel cost"),
-            ]
+            [body_clear, GraspOnTarget(arm, scene.target.centre, p.grasp_tolerance), arm_cost]
         )
         cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
         cands[1:, ARM_JOINTS] = stored[:, ARM_JOINTS]
@@ -291,9 +308,7 @@ class Planner:
         goal = goal_choice.posture.copy()
         refined = False
         if p.refine:
-            better = _refine_arm(
-                arm, goal, scene.target.centre, arm_h.constraints[2], arm_h.constraints[0]
-            )
+            better = _refine_arm(arm, goal, scene.target.centre, arm_cost, body_clear)
             if better is not None:
                 vals = arm_h.evaluate_all(better[None, :])[0]
                 if arm_h.acceptable(vals):
@@ -324,7 +339,14 @@ class Planner:
             if self.via_memory is None:
                 self.via_memory = PostureMemory(p.memory)
             vstore = self.via_memory.array()
-            vcands = np.vstack((q0[None, :], approach_vias(arm, q0, goal), vstore))
+            vcands = np.vstack(
+                (
+                    q0[None, :],
+                    approach_vias(arm, q0, goal),
+                    repelled_via(clear, arm.lower, arm.upper)[None, :],
+                    vstore,
+                )
+            )
             best_via = retrieve(via_h, vcands, self.rng)
             via_out = diffuse(
                 via_h,
@@ -341,10 +363,16 @@ class Planner:
             )
             rounds, evaluated_so_far = 1, via_out.evaluated
             while not via_out.choice.acceptable and rounds < p.via_rounds:
-                # Re-plan from the least colliding via found so far (see PlannerParams).
+                # Re-plan from the least colliding via found so far, pushed away from what it
+                # runs into (see PlannerParams.via_rounds).
+                centre = via_out.choice
+                pushed = repelled_via(clear, arm.lower, arm.upper, via=centre.posture)
+                better = via_h.select(pushed[None, :], self.rng, bound=centre.key)
+                if better is not None:
+                    centre = better
                 via_out = diffuse(
                     via_h,
-                    via_out.choice,
+                    centre,
                     range(9),
                     step,
                     arm.lower,
@@ -443,6 +471,34 @@ def _min_distance(checker: CollisionChecker, postures: NDArray[np.float64]) -> f
     if len(postures) == 0:
         return checker.margin
     return float(min(checker.min_distance(q) for q in postures))
+
+
+def _refine_hand(
+    arm: Arm, posture: NDArray[np.float64], aperture: float
+) -> NDArray[np.float64] | None:
+    """Sub-grain refinement of the hand's goal when the lattice misses constraint 2's window.
+
+    Minimum-norm Newton steps on the finger joints bring the aperture to ``aperture`` [m];
+    ``None`` if that leaves the joint limits.  The caller re-judges the result by the hand's
+    hierarchy (constraint 1 asks MuJoCo again).
+    """
+    q = posture.copy()
+    fj = list(FINGER_JOINTS)
+    for _ in range(10):
+        err = aperture - float(arm.aperture(q))
+        if abs(err) < 1e-6:
+            break
+        grad = np.empty(len(fj))
+        for c, j in enumerate(fj):
+            dq = q.copy()
+            dq[j] += 1e-6
+            grad[c] = (float(arm.aperture(dq)) - float(arm.aperture(q))) / 1e-6
+        q[fj] = np.clip(
+            q[fj] + grad * err / max(float(grad @ grad), 1e-12), arm.lower[fj], arm.upper[fj]
+        )
+    if abs(aperture - float(arm.aperture(q))) > 1e-4:
+        return None
+    return q
 
 
 def _refine_arm(

@@ -338,10 +338,12 @@ def compose(
             object_mass=object_mass,
             friction=friction,
         )
-    mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
-    base = mj.compile()
-    arm = Arm(base)
-    plane_z = arm.plane_z
+    mj, target_info, obstacle_names = compose_spec(spec)
+    try:
+        model = mj.compile()
+    except Exception as exc:
+        raise SceneError(f"the composed scene does not compile: {exc}") from exc
+    arm = Arm(model)
     start_q = arm.home if spec.start is None else np.asarray(spec.start)
     if not bool(arm.in_limits(start_q, atol=1e-9)):
         bad = [
@@ -350,15 +352,6 @@ def compose(
             if not lo - 1e-9 <= q <= hi + 1e-9
         ]
         raise InvalidInputError("start", "outside the joint limits: " + "; ".join(bad))
-
-    target_info = _add_object(mj, spec, plane_z)
-    obstacle_names = [
-        _add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)
-    ]
-    try:
-        model = mj.compile()
-    except Exception as exc:
-        raise SceneError(f"the composed scene does not compile: {exc}") from exc
     scene = Scene(
         spec=spec,
         model=model,
@@ -369,6 +362,23 @@ def compose(
     )
     _check_overlaps(scene)
     return scene
+
+
+def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...]]:
+    """The uncompiled ``MjSpec`` of a scene: ``scene.xml`` plus the object and the obstacles.
+
+    :func:`compose` compiles and checks it; :mod:`prehension.tasks` edits it further.
+
+    Returns:
+        The spec, the object as the planner sees it, and the obstacles' geom names.
+    """
+    mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
+    plane_z = float(mj.body("upper_arm").pos[2])
+    target = _add_object(mj, spec, plane_z)
+    names = tuple(
+        _add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)
+    )
+    return mj, target, names
 
 
 def _add_object(mj: mujoco.MjSpec, spec: SceneSpec, plane_z: float) -> Target:

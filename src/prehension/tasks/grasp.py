@@ -56,8 +56,7 @@ from prehension.model import (
     WRIST_SITE,
     Arm,
 )
-from prehension.paths import model_path
-from prehension.scene import Cylinder, SceneSpec, _add_object, _add_obstacle
+from prehension.scene import Cylinder, SceneSpec, compose_spec
 
 #: Default episode length [s].
 DEFAULT_TIME_LIMIT = 3.0
@@ -124,16 +123,8 @@ def _build_model(n_obstacles: int) -> mujoco.MjModel:
     The object and obstacles are added by the same code as :func:`prehension.scene.compose`,
     at their largest sizes; every element of the model carries a name (dm_control's contract).
     """
-    mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
-    for i, tex in enumerate(mj.textures):
-        if not tex.name:
-            tex.name = (
-                "skybox" if tex.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX else f"texture_{i}"
-            )
-    plane_z = Arm(mj.compile()).plane_z
-    far = (0.5, 0.7)
     spec = SceneSpec(
-        target=Cylinder(pos=far, diameter=DIAMETER_RANGE[1], height=OBJECT_HEIGHT),
+        target=Cylinder(pos=(0.5, 0.7), diameter=DIAMETER_RANGE[1], height=OBJECT_HEIGHT),
         obstacles=tuple(
             Cylinder(
                 pos=(-0.5 + 0.2 * i, 0.7), diameter=OBSTACLE_DIAMETER_RANGE[1], height=OBJECT_HEIGHT
@@ -141,9 +132,7 @@ def _build_model(n_obstacles: int) -> mujoco.MjModel:
             for i in range(n_obstacles)
         ),
     )
-    _add_object(mj, spec, plane_z)
-    for i, ob in enumerate(spec.obstacles):
-        _add_obstacle(mj, f"obstacle_{i}", ob, plane_z)
+    mj, _, _ = compose_spec(spec)
     try:
         return mj.compile()
     except Exception as exc:

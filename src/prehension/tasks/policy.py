@@ -83,6 +83,7 @@ class EpisodeResult:
         feasible: whether the planner found a feasible plan.
         reason: the planner's reason when not feasible ("" otherwise).
         steps: control steps taken.
+        attempts: plans made on the first step (see ``PlannerPolicy(attempts=...)``).
         rewards: the reward of every step after the first, shape (steps,).
     """
 
@@ -91,6 +92,7 @@ class EpisodeResult:
     feasible: bool
     reason: str
     steps: int
+    attempts: int
     rewards: NDArray[np.float64] = field(repr=False)
 
 
@@ -104,9 +106,14 @@ class PlannerPolicy:
         params: planner parameters (default: the article's Table 1).
         grip: how the hand closes after the reach.
         record: keep every time step's observation, action and reward for :meth:`save`.
+        attempts: how many times to plan on an episode's first step while the plan is
+            infeasible, in [1, 10].  1 (the default) plans once; each further attempt is a new
+            trial of the same practising planner, whose deadlines have risen after the failure
+            (the article's dynamic deadline), a step towards the SPEC's "re-choosing the goal".
 
     Raises:
-        InvalidInputError: ``env`` is not a prehension task, or ``rng`` is not a Generator.
+        InvalidInputError: ``env`` is not a prehension task, ``rng`` is not a Generator, or
+            ``attempts`` is out of range.
     """
 
     def __init__(
@@ -116,16 +123,19 @@ class PlannerPolicy:
         params: PlannerParams | None = None,
         grip: GripParams | None = None,
         record: bool = False,
+        attempts: int = 1,
     ) -> None:
         if not isinstance(getattr(env, "physics", None), Physics):
             raise InvalidInputError("env", "must be an environment made by prehension.tasks.load")
         if not isinstance(rng, np.random.Generator):
             raise InvalidInputError("rng", f"must be a seeded numpy.random.Generator, got {rng!r}")
+        self.attempts = v.integer("attempts", attempts, 1, 10)
         self.env = env
         self.planner = Planner(params or PlannerParams(), rng=rng)
         self.grip = grip or GripParams()
         self.recording = bool(record)
         self.plan: Plan | None = None
+        self.plan_attempts = 0
         self.scene: Scene | None = None
         self.phase = "idle"
         self.episode = -1
@@ -181,6 +191,7 @@ class PlannerPolicy:
             feasible=bool(plan is not None and plan.feasible),
             reason="" if plan is None else plan.reason,
             steps=len(rewards),
+            attempts=self.plan_attempts,
             rewards=np.array(rewards),
         )
 
@@ -211,8 +222,12 @@ class PlannerPolicy:
         self._k = 0
         self._touched[:] = False
         self.scene = self.scene_from_physics(physics)
-        self.plan = self.planner.plan(self.scene)
-        plan = self.plan
+        plan = self.planner.plan(self.scene)
+        self.plan_attempts = 1
+        while not plan.feasible and self.plan_attempts < self.attempts:
+            plan = self.planner.plan(self.scene)
+            self.plan_attempts += 1
+        self.plan = plan
         self._episode_plans.append(
             (
                 plan.feasible,
