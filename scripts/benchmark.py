@@ -83,7 +83,26 @@ def main() -> None:
         feasible += plan.feasible
     out["grasp_plan_ms_median"] = statistics.median(grasp_ms)
     out["grasp_plan_feasible"] = f"{feasible}/{reps}"
-    out["rrtconnect_ms_median"] = "not measured: OMPL baseline not built yet (issue 9)"
+    try:
+        from prehension.baselines.rrtconnect import RRTConnect
+    except ImportError as exc:  # the baselines extra is not installed
+        out["rrtconnect_ms_median"] = f"not measured: {exc}"
+    else:
+        goal = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(obstacle).goal
+        rrt = RRTConnect(np.random.default_rng(0))
+        rrt_plans = [rrt.plan(obstacle, goal=goal) for _ in range(reps)]
+        out["rrtconnect_ms_median"] = statistics.median(r.planning_s * 1000 for r in rrt_plans)
+        planner = Planner(PlannerParams(), rng=np.random.default_rng(0))
+        ours = planner.plan(obstacle)
+        out["posture_planner_deepest_penetration_mm"] = (
+            planner.recheck(obstacle, ours).deepest_penetration * 1000
+        )
+        checker = planner.checker(obstacle)
+        from prehension.collision import recheck
+
+        out["rrtconnect_deepest_penetration_mm"] = max(
+            recheck(checker, r.trajectory, 1000).deepest_penetration * 1000 for r in rrt_plans
+        )
 
     from prehension.simulate import realtime_factor, replay
 

@@ -13,9 +13,13 @@ import pytest
 
 from prehension.errors import InvalidInputError
 from prehension.reproduction import (
+    HAND_XY,
+    RESULTS,
     TABLE2_REGION,
     RunOptions,
     analyse_table2,
+    experiment_targets,
+    feasible_fraction,
     fit_line,
     reproduce,
     table2_tasks,
@@ -89,9 +93,40 @@ def test_unknown_name() -> None:
     assert info.value.field == "name"
 
 
-def test_fig4_writes_its_files(tmp_path: Path) -> None:
-    data = reproduce("fig4", RunOptions(out=tmp_path, seed=0, progress=False))["fig4"]
-    saved = json.loads((tmp_path / "fig4.json").read_text())
+@pytest.fixture(scope="module")
+def everything(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """``all`` at the smallest sizes: one grasp per condition, a 3-target 1-combination grid."""
+    out = tmp_path_factory.mktemp("reproduction")
+    opts = RunOptions(
+        out=out,
+        n=1,
+        seed=0,
+        workers=0,
+        progress=False,
+        levels=(1.0,),
+        distances=(0.30,),
+        doc=out / "doc" / "reproduction.md",
+    )
+    return out, reproduce("all", opts)
+
+
+def test_every_name_writes_its_plot_and_numbers(everything: tuple[Path, dict]) -> None:
+    out, results = everything
+    assert set(results) == set(RESULTS)
+    for name in RESULTS:
+        saved = json.loads((out / f"{name}.json").read_text())
+        assert saved["name"] == name and saved["seed"] == 0 and "params" in saved
+        assert saved["comparison"], name
+        for row in saved["comparison"]:
+            assert row["verdict"].split(":")[0] in ("matches", "differs", "not measurable")
+        assert (out / f"{name}.png").stat().st_size > 10_000
+        small = out / "doc" / "img" / "reproduction" / f"{name}.png"
+        assert 5_000 < small.stat().st_size < 150_000
+
+
+def test_fig4_json_holds_the_issue_keys(everything: tuple[Path, dict]) -> None:
+    out, results = everything
+    saved = json.loads((out / "fig4.json").read_text())
     for key in (
         "max_aperture_time_pct",
         "max_aperture_cm",
@@ -101,10 +136,60 @@ def test_fig4_writes_its_files(tmp_path: Path) -> None:
         "wrist_acceleration_shorter_than_deceleration",
     ):
         assert key in saved
-    assert saved["max_aperture_cm"] == pytest.approx(data["max_aperture_cm"])
+    assert saved["max_aperture_cm"] == pytest.approx(results["fig4"]["max_aperture_cm"])
     assert 0.0 <= saved["max_aperture_time_pct"] <= 100.0
     assert saved["max_aperture_cm"] >= saved["final_aperture_cm"] - 1e-9
-    assert (tmp_path / "fig4.png").stat().st_size > 10_000
+
+
+def test_sweeps_record_every_task_and_the_feasible_fraction(
+    everything: tuple[Path, dict],
+) -> None:
+    out, results = everything
+    # speed: 4 instructed times x 1 object; distance: 5 distances; experiment: 3 targets x
+    # (1 combination + the Figs. 14/17 one).
+    for name, count in (("speed", 4), ("distance", 5), ("experiment", 6), ("detour", 2)):
+        rows = [json.loads(line) for line in (out / f"{name}.jsonl").read_text().splitlines()]
+        assert len(rows) == count and len({r["task_id"] for r in rows}) == count
+        ff = results[name]["feasible_fraction"]
+        assert sum(e["n"] for e in ff.values()) == count
+        assert sum(e["feasible"] for e in ff.values()) == sum(
+            bool(r["result"]["feasible"]) for r in rows
+        )
+        for r in rows:
+            assert isinstance(r["result"]["feasible"], bool) and "reason" in r["result"]
+    paths = [r for r in results["experiment"]["curvature_per_angle"].values()]
+    assert len(paths) == 3
+    trials = results["practice"]["trials"]
+    assert len(trials) == 1 and trials[0]["deadline_before"] == 15
+
+
+def test_all_writes_the_document(everything: tuple[Path, dict]) -> None:
+    out, _ = everything
+    doc = (out / "doc" / "reproduction.md").read_text()
+    for name in RESULTS:
+        assert f"![{name}](img/reproduction/{name}.png)" in doc
+        assert f'<a id="{name}"></a>' in doc
+    assert "feasible grasps only" in doc and "| quantity | article | ours | verdict |" in doc
+
+
+def test_feasible_fraction_counts_infeasible_rows() -> None:
+    rows = [
+        {"task": {"c": "a"}, "result": {"feasible": True}},
+        {"task": {"c": "a"}, "result": {"feasible": False, "reason": "hand: aperture (x)"}},
+        {"task": {"c": "b"}, "result": None, "error": "boom"},
+    ]
+    ff = feasible_fraction(rows, lambda r: r["task"]["c"])
+    assert ff["a"] == {"n": 2, "feasible": 1, "fraction": 0.5, "reasons": {"hand: aperture": 1}}
+    assert ff["b"]["fraction"] == 0.0 and ff["b"]["reasons"] == {"boom": 1}
+
+
+def test_experiment_targets() -> None:
+    targets = experiment_targets()
+    assert len(targets) == 9
+    for r, a, x, y in targets:
+        assert np.hypot(x - HAND_XY[0], y - HAND_XY[1]) == pytest.approx(r)
+        assert np.degrees(np.arctan2(y - HAND_XY[1], x - HAND_XY[0])) == pytest.approx(a)
+    assert sorted({t[0] for t in targets}) == [0.2, 0.3, 0.4]
 
 
 def test_table2_cli_writes_its_files(tmp_path: Path) -> None:

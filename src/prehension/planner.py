@@ -70,6 +70,11 @@ class PlannerParams:
             (constraint 6) clear (constraint 4) arm posture that puts the grasp point exactly on
             the object's centre with the chosen hand shape (see ``_refine_arm``).
         via_moments: moments checked along the movement; ``None`` uses g (the article).
+        goal_retries: when no movement to the chosen goal is clear, try up to this many other
+            arm postures that grasp the object with the same hand shape (the cheapest clear
+            members of the family scanned by ``_refine_arm``, hand angles at least 15 degrees
+            apart); 0 is the article's behaviour (SPEC section 8 lists re-choosing the goal as
+            an open challenge).
         goal_clearance: distance the body keeps from everything at the goal [m]; the pads
             end this close to the object, the grip closes them in the physics replay.
         via_rounds: when no clear movement is found by the deadline, diffuse again around the
@@ -91,6 +96,7 @@ class PlannerParams:
     refine: bool = True
     via_moments: int | None = None
     via_rounds: int = 6
+    goal_retries: int = 4
     goal_clearance: float = 0.0005
 
     def __post_init__(self) -> None:
@@ -115,6 +121,7 @@ class PlannerParams:
             )
         v.in_range("grasp_tolerance", self.grasp_tolerance, 0.0, 0.05, unit="m", low_open=True)
         v.integer("via_rounds", self.via_rounds, 1, 1000)
+        v.integer("goal_retries", self.goal_retries, 0, 100)
         v.in_range("goal_clearance", self.goal_clearance, -0.005, 0.01, unit="m")
         if self.via_moments is not None:
             v.integer("via_moments", self.via_moments, 1, 100_000)
@@ -177,6 +184,18 @@ class Plan:
     planning_s: float
     refined: bool = False
     goal_planning_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class _ViaFound:
+    via: NDArray[np.float64]
+    ok: bool
+    source: str
+    shell: int
+    cycles: int
+    evaluated: int
+    clear: MovementClear
+    time: float
 
 
 class Planner:
@@ -320,86 +339,31 @@ class Planner:
         self.deadline = next_deadline(self.deadline, found_at_deadline, hand_ok and arm_ok, g)
 
         t_goal = time.perf_counter()
-        # Movement time: instructed, or eq. 6 over all joints.
-        alpha = displacement_deg(goal, q0)
-        T = (
-            float(p.instructed_time)
-            if p.instructed_time is not None
-            else float(common_time(alpha, k))
-        )
-        T = max(T, 1e-6)
 
-        # 7: the via posture.
-        moments = p.via_moments or g
-        clear = MovementClear(checker, arm, q0, goal, moments)
-        via_h = Hierarchy([clear, ViaCost(q0, k, T)])
-        via, via_source, via_cycles, via_eval = q0.copy(), "start", 0, 1
-        via_ok = clear.check(q0)
-        if not via_ok:
-            if self.via_memory is None:
-                self.via_memory = PostureMemory(p.memory)
-            vstore = self.via_memory.array()
-            vcands = np.vstack(
-                (
-                    q0[None, :],
-                    approach_vias(arm, q0, goal),
-                    repelled_via(clear, arm.lower, arm.upper)[None, :],
-                    vstore,
-                )
-            )
-            best_via = retrieve(via_h, vcands, self.rng)
-            via_out = diffuse(
-                via_h,
-                best_via,
-                range(9),
-                step,
-                arm.lower,
-                arm.upper,
-                self.via_deadline,
-                self.rng,
-                p.via_shell_budget,
-                p.coupled,
-                retrieved=len(vcands),
-            )
-            rounds, evaluated_so_far = 1, via_out.evaluated
-            while not via_out.choice.acceptable and rounds < p.via_rounds:
-                # Re-plan from the least colliding via found so far, pushed away from what it
-                # runs into (see PlannerParams.via_rounds).
-                centre = via_out.choice
-                pushed = repelled_via(clear, arm.lower, arm.upper, via=centre.posture)
-                better = via_h.select(pushed[None, :], self.rng, bound=centre.key)
-                if better is not None:
-                    centre = better
-                via_out = diffuse(
-                    via_h,
-                    centre,
-                    range(9),
-                    step,
-                    arm.lower,
-                    arm.upper,
-                    self.via_deadline,
-                    self.rng,
-                    p.via_shell_budget,
-                    p.coupled,
-                )
-                rounds += 1
-                evaluated_so_far += via_out.evaluated
-            via_out = SearchOutcome(
-                via_out.choice, via_out.shell, evaluated_so_far, via_out.deadline
-            )
-            via = via_out.choice.posture.copy()
-            via_ok = via_out.choice.acceptable
-            via_cycles, via_eval = via_out.deadline * rounds, via_out.evaluated
-            if via_out.shell == 0:
-                retrieved_start = np.array_equal(via, q0)
-                via_source = "start" if retrieved_start else "retrieval"
-            else:
-                via_source = f"shell {via_out.shell}"
-            self.via_deadline = next_deadline(self.via_deadline, via_out.shell, via_ok, g)
-            if via_ok:
-                self.via_memory.add(via)
-        else:
-            self.via_deadline = next_deadline(self.via_deadline, 0, True, g)
+        # 7: the via posture; if no movement to the goal is clear, re-choose the goal among
+        # the arm's other exact grasps (see PlannerParams.goal_retries).
+        found = self._search_via(checker, q0, goal, step)
+        if not found.ok and goal_choice.acceptable and p.goal_retries:
+            for other in _arm_alternatives(
+                arm, goal, scene.target.centre, arm_cost, body_clear, p.goal_retries
+            ):
+                retry = self._search_via(checker, q0, other, step)
+                if retry.ok:
+                    found, goal = retry, other
+                    goal_choice = Choice(
+                        goal_choice.index,
+                        goal,
+                        arm_h.evaluate_all(goal[None, :])[0],
+                        goal_choice.key,
+                        True,
+                    )
+                    break
+        self.via_deadline = next_deadline(self.via_deadline, found.shell, found.ok, g)
+        if found.ok and found.shell > 0 and self.via_memory is not None:
+            self.via_memory.add(found.via)
+        via, via_ok, clear, T = found.via, found.ok, found.clear, found.time
+        via_source, via_cycles, via_eval = found.source, found.cycles, found.evaluated
+        alpha = displacement_deg(goal, q0)
 
         t_via = time.perf_counter()
         traj = Trajectory(q0, goal, via, T, p.seconds_per_unit)
@@ -440,7 +404,7 @@ class Planner:
             via_deadline_after=self.via_deadline,
             postures_evaluated=evaluated,
             collision_queries=checker.calls - calls0,
-            moments_checked=moments,
+            moments_checked=len(clear.u),
             via_cycles=via_cycles,
             via_postures_evaluated=via_eval,
             min_distance=min_dist,
@@ -448,6 +412,79 @@ class Planner:
             planning_s=t_via - t0,
             refined=refined,
             goal_planning_s=t_goal - t0,
+        )
+
+    def _search_via(
+        self,
+        checker: CollisionChecker,
+        q0: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        step: NDArray[np.float64],
+    ) -> _ViaFound:
+        """Constraint 7: the cheapest via that makes the movement to ``goal`` clear."""
+        p = self.params
+        arm = checker.scene.arm
+        k = np.asarray(p.expense)
+        alpha = displacement_deg(goal, q0)
+        T = (
+            float(p.instructed_time)
+            if p.instructed_time is not None
+            else float(common_time(alpha, k))
+        )
+        T = max(T, 1e-6)
+        clear = MovementClear(checker, arm, q0, goal, p.via_moments or p.g)
+        if clear.check(q0):
+            return _ViaFound(q0.copy(), True, "start", 0, 0, 1, clear, T)
+        via_h = Hierarchy([clear, ViaCost(q0, k, T)])
+        if self.via_memory is None:
+            self.via_memory = PostureMemory(p.memory)
+        vcands = np.vstack(
+            (
+                q0[None, :],
+                approach_vias(arm, q0, goal),
+                repelled_via(clear, arm.lower, arm.upper)[None, :],
+                self.via_memory.array(),
+            )
+        )
+
+        def run(centre: Choice, retrieved: int = 0) -> SearchOutcome:
+            return diffuse(
+                via_h,
+                centre,
+                range(9),
+                step,
+                arm.lower,
+                arm.upper,
+                self.via_deadline,
+                self.rng,
+                p.via_shell_budget,
+                p.coupled,
+                retrieved=retrieved,
+            )
+
+        out = run(retrieve(via_h, vcands, self.rng), retrieved=len(vcands))
+        rounds, evaluated = 1, out.evaluated
+        while not out.choice.acceptable and rounds < p.via_rounds:
+            # Re-plan from the least colliding via found so far, pushed away from what it
+            # runs into (see PlannerParams.via_rounds).
+            centre = out.choice
+            pushed = repelled_via(clear, arm.lower, arm.upper, via=centre.posture)
+            better = via_h.select(pushed[None, :], self.rng, bound=centre.key)
+            out = run(better or centre)
+            rounds += 1
+            evaluated += out.evaluated
+        choice = out.choice
+        if not choice.acceptable:
+            # A last push on the least colliding via (often a near miss by then).
+            pushed = repelled_via(clear, arm.lower, arm.upper, iterations=60, via=choice.posture)
+            choice = via_h.select(pushed[None, :], self.rng, bound=choice.key) or choice
+        via = choice.posture.copy()
+        if out.shell == 0:
+            source = "start" if np.array_equal(via, q0) else "retrieval"
+        else:
+            source = f"shell {out.shell}"
+        return _ViaFound(
+            via, choice.acceptable, source, out.shell, out.deadline * rounds, evaluated, clear, T
         )
 
     def recheck(self, scene: Scene, plan: Plan, factor: int = 10) -> Clearance:
@@ -501,24 +538,19 @@ def _refine_hand(
     return q
 
 
-def _refine_arm(
+def _arm_family(
     arm: Arm,
     goal: NDArray[np.float64],
     centre: NDArray[np.float64],
-    cost: TravelCost,
-    clear: BodyClear,
     span: float = np.radians(90.0),
     step: float = np.radians(0.25),
-) -> NDArray[np.float64] | None:
-    """Sub-grain refinement of the arm's goal (constraints 4-6 off the lattice).
+) -> NDArray[np.float64]:
+    """Arm postures that put the pads' midpoint exactly on ``centre`` with ``goal``'s hand.
 
-    With the hand's shape fixed, the arm postures that put the pads' midpoint exactly on the
-    object's centre form a one-parameter family, indexed by the hand's angle.  This scans the
-    family within ``span`` of the lattice goal's hand angle in steps of ``step``: shoulder
-    and elbow by two-link inverse kinematics (the elbow's positive branch, Table 1), the
-    wrist from the hand angle.  Members within the joint limits are ranked by the arm's
-    travel cost (constraint 6) and the cheapest whose body is clear (constraint 4, MuJoCo) is
-    returned; ``None`` if none is.
+    With the hand's shape fixed they form a one-parameter family, indexed by the hand's
+    angle; this samples it within ``span`` of ``goal``'s hand angle every ``step``: shoulder
+    and elbow by two-link inverse kinematics (the elbow's positive branch, Table 1), the wrist
+    from the hand angle.  Only members within the joint limits are returned, shape (n, 9).
     """
     pts = arm.planar(goal)
     phi0 = float(pts.hand_angle)
@@ -533,8 +565,7 @@ def _refine_arm(
     l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
     l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
     d = wrist - arm.shoulder_xy
-    r2 = (d**2).sum(axis=1)
-    cos_e = (r2 - l1**2 - l2**2) / (2 * l1 * l2)
+    cos_e = ((d**2).sum(axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
     ok = np.abs(cos_e) <= 1.0
     elbow = np.arccos(np.clip(cos_e, -1.0, 1.0))
     shoulder = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(
@@ -545,10 +576,52 @@ def _refine_arm(
     family = np.repeat(goal[None, :], len(phi), axis=0)
     family[:, 0], family[:, 1], family[:, 2] = shoulder, elbow, wrist_angle
     ok &= arm.in_limits(family)
-    family = family[ok]
+    return family[ok]
+
+
+def _refine_arm(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+) -> NDArray[np.float64] | None:
+    """Sub-grain refinement of the arm's goal (constraints 4-6 off the lattice).
+
+    The cheapest (constraint 6) member of :func:`_arm_family` whose body is clear
+    (constraint 4, MuJoCo); ``None`` if none is.
+    """
+    family = _arm_family(arm, goal, centre)
     if not len(family):
         return None
     for i in np.argsort(cost.evaluate(family), kind="stable"):
         if clear.evaluate(family[i : i + 1])[0] == 0.0:
             return family[i].copy()
     return None
+
+
+def _arm_alternatives(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+    count: int,
+    spacing: float = np.radians(15.0),
+) -> list[NDArray[np.float64]]:
+    """Up to ``count`` other clear grasps of the family, cheapest first, hand angles apart."""
+    family = _arm_family(arm, goal, centre)
+    if not len(family):
+        return []
+    taken = [float(goal[:3].sum())]
+    out: list[NDArray[np.float64]] = []
+    for i in np.argsort(cost.evaluate(family), kind="stable"):
+        angle = float(family[i, :3].sum())
+        if min(abs(angle - t) for t in taken) < spacing:
+            continue
+        if clear.evaluate(family[i : i + 1])[0] == 0.0:
+            out.append(family[i].copy())
+            taken.append(angle)
+            if len(out) >= count:
+                break
+    return out
