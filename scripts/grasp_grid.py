@@ -3,11 +3,10 @@
 
     MUJOCO_GL=egl python scripts/grasp_grid.py [--n 24] [--seed 0] [--json PATH]
 
-Tasks: object diameter uniform in 2.5-10 cm, centre uniform in x -0.15..0.15 m, y 0.38..0.5 m
-(in front of the resting hand), every third task with a cylindrical obstacle (radius 1-1.5 cm)
-part-way between the hand and the object.  A task counts as a success when the plan is
-feasible and the replay meets every physical criterion (``measures.summary(...)["physics"]
-["ok"]``).
+Tasks: ``prehension.scene.random_grasp_scenes`` (2.5-10 cm objects 10-30 cm ahead of the
+resting hand, every third with an obstacle part-way there).  A task counts as a success when
+the plan is feasible and the replay meets every physical criterion
+(``measures.physics_summary(record)["ok"]``).
 """
 
 from __future__ import annotations
@@ -22,36 +21,15 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from prehension.errors import PrehensionError  # noqa: E402
 from prehension.measures import physics_summary  # noqa: E402
 from prehension.planner import Planner, PlannerParams  # noqa: E402
-from prehension.scene import Cylinder, Scene, compose  # noqa: E402
+from prehension.scene import random_grasp_scenes  # noqa: E402
 from prehension.simulate import replay  # noqa: E402
-
-
-def grid_scenes(n: int, seed: int) -> list[Scene]:
-    """``n`` composable grasp scenes drawn from ``seed`` (overlapping draws are redrawn)."""
-    rng = np.random.default_rng(seed)
-    scenes: list[Scene] = []
-    while len(scenes) < n:
-        d = rng.uniform(0.025, 0.10)
-        pos = (rng.uniform(-0.15, 0.15), rng.uniform(0.38, 0.5))
-        obstacles = []
-        if len(scenes) % 3 == 2:
-            f = rng.uniform(0.4, 0.6)
-            side = rng.choice([-1.0, 1.0]) * rng.uniform(0.03, 0.06)
-            ob = (f * pos[0] + side, 0.2 + f * (pos[1] - 0.2))
-            obstacles.append(Cylinder(pos=ob, diameter=2 * rng.uniform(0.01, 0.015)))
-        try:
-            scenes.append(compose(Cylinder(pos=pos, diameter=d), obstacles))
-        except PrehensionError:
-            continue
-    return scenes
 
 
 def run(n: int, seed: int) -> dict[str, object]:
     rows = []
-    for i, scene in enumerate(grid_scenes(n, seed)):
+    for i, scene in enumerate(random_grasp_scenes(n, np.random.default_rng(seed))):
         t0 = time.perf_counter()
         plan = Planner(PlannerParams(), rng=np.random.default_rng(seed + i)).plan(scene)
         row: dict[str, object] = {

@@ -234,3 +234,56 @@ def test_free_movement_keeps_the_start_as_via() -> None:
     plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(free)
     assert plan.feasible and plan.via_source == "start"
     assert np.array_equal(plan.via, plan.start)
+
+
+def test_collision_levels_on_hand_built_postures() -> None:
+    from prehension.collision import CollisionChecker
+    from prehension.grasp import BodyClear
+
+    scene = compose(default_scene_spec())
+    clear = BodyClear(CollisionChecker(scene), clearance=0.0)
+    home = scene.start[None, :]
+    assert clear.evaluate(home)[0] == 0.0
+    # Fold the index finger through the thumb: the hand overlaps itself.
+    folded = scene.start.copy()
+    folded[4:7] = scene.arm.upper[4:7]
+    folded[7:9] = scene.arm.lower[7:9]
+    folded[3] = scene.arm.lower[3]
+    assert clear.evaluate(folded[None, :])[0] > 0.0
+
+
+def test_a_new_hierarchy_runs_through_the_same_search() -> None:
+    """The 1995 pointing task: bring the index tip to a target, cheaply."""
+    from prehension.grasp import TravelCost
+    from prehension.search import diffuse, retrieve
+
+    arm = Arm.load()
+    target = np.array([-0.05, 0.45])
+    start = arm.home
+    h = Hierarchy(
+        [PointAt(arm, "index_tip", target, 0.01), TravelCost(range(9), start, np.ones(9), 100.0)]
+    )
+    rng = np.random.default_rng(0)
+    memory = PostureMemory.seeded(arm.lower, arm.upper, rng, capacity=200)
+    cands = np.vstack((start[None, :], memory.array()))
+    out = diffuse(
+        h, retrieve(h, cands, rng), range(9), 0.01 * arm.span, arm.lower, arm.upper, 15, rng, 512
+    )
+    assert out.choice.acceptable
+    tip = arm.planar(out.choice.posture).index_tip
+    assert np.linalg.norm(tip - target) <= 0.01
+
+
+def test_object_behind_the_hand_gets_a_detour() -> None:
+    """SPEC section 5's 45-degree targets: shoulder or elbow velocity crosses zero."""
+    from prehension.measures import reverses
+
+    hand = np.array([0.0, 0.2])
+    pos = hand + 0.3 * np.array([np.cos(np.radians(45)), np.sin(np.radians(45))])
+    scene = compose(Cylinder(pos=tuple(pos), diameter=0.03))
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    assert plan.feasible, plan.reason
+    assert not np.array_equal(plan.via, plan.start)
+    t = np.linspace(0, plan.trajectory.duration, 501)
+    vel = plan.trajectory.velocity(t)
+    assert reverses(vel[:, 0]) or reverses(vel[:, 1])

@@ -517,6 +517,34 @@ def _check_overlaps(scene: Scene) -> None:
                 )
 
 
+def random_grasp_scenes(n: int, rng: np.random.Generator, obstacle_every: int = 3) -> list[Scene]:
+    """``n`` grasp scenes drawn from ``rng``: a test grid over the workspace ahead of the hand.
+
+    Object diameter uniform in 2.5-10 cm, centre uniform in x -0.15..0.15 m, y 0.38..0.5 m
+    (10-30 cm in front of the resting hand); every ``obstacle_every``-th scene (0: none) adds a
+    cylindrical obstacle of radius 1-1.5 cm 40-60% of the way from the hand to the object,
+    3-6 cm to one side of that line.  Draws that overlap the arm or each other are redrawn.
+    """
+    v.integer("n", n, 0, 1_000_000)
+    v.integer("obstacle_every", obstacle_every, 0, 1_000_000)
+    hand = np.array([0.0, 0.2])
+    scenes: list[Scene] = []
+    while len(scenes) < n:
+        d = rng.uniform(0.025, 0.10)
+        pos = (rng.uniform(-0.15, 0.15), rng.uniform(0.38, 0.5))
+        obstacles: list[Shape] = []
+        if obstacle_every and len(scenes) % obstacle_every == obstacle_every - 1:
+            f = rng.uniform(0.4, 0.6)
+            side = rng.choice([-1.0, 1.0]) * rng.uniform(0.03, 0.06)
+            ob = hand + f * (np.asarray(pos) - hand) + (side, 0.0)
+            obstacles.append(Cylinder(pos=(ob[0], ob[1]), diameter=2 * rng.uniform(0.01, 0.015)))
+        try:
+            scenes.append(compose(Cylinder(pos=pos, diameter=d), obstacles))
+        except (InvalidInputError, SceneError):
+            continue
+    return scenes
+
+
 def default_scene_spec() -> SceneSpec:
     """The default grasp: a 5 cm cylinder 30 cm ahead of the hand (needs a detour)."""
     return SceneSpec(target=Cylinder(pos=DEFAULT_OBJECT_POS, diameter=DEFAULT_OBJECT_DIAMETER))
@@ -539,5 +567,7 @@ __all__ = [
     "Shape",
     "Target",
     "compose",
+    "compose_spec",
     "default_scene_spec",
+    "random_grasp_scenes",
 ]
