@@ -27,9 +27,10 @@ from prehension.scene import random_grasp_scenes  # noqa: E402
 from prehension.simulate import replay  # noqa: E402
 
 
-def run(n: int, seed: int) -> dict[str, object]:
+def run(n: int, seed: int, offset: tuple[float, float] = (0.0, 0.02)) -> dict[str, object]:
     rows = []
-    for i, scene in enumerate(random_grasp_scenes(n, np.random.default_rng(seed))):
+    scenes = random_grasp_scenes(n, np.random.default_rng(seed), obstacle_offset=offset)
+    for i, scene in enumerate(scenes):
         t0 = time.perf_counter()
         plan = Planner(PlannerParams(), rng=np.random.default_rng(seed + i)).plan(scene)
         row: dict[str, object] = {
@@ -52,6 +53,7 @@ def run(n: int, seed: int) -> dict[str, object]:
         "feasible_rate": len(feasible) / n,
         "physics_ok_rate_of_feasible": len(ok) / max(1, len(feasible)),
         "success_rate": len(ok) / n,
+        "obstacle_offset_m": list(offset),
         "rows": rows,
     }
 
@@ -61,8 +63,16 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=24, help="number of tasks")
     ap.add_argument("--seed", type=int, default=0, help="seed of the task draws and plans")
     ap.add_argument("--json", default=None, help="write every row to this JSON file")
+    ap.add_argument(
+        "--obstacle-offset",
+        nargs=2,
+        type=float,
+        default=[0.0, 0.02],
+        metavar=("MIN", "MAX"),
+        help="sideways shift of the obstacles from the hand-object line [m]",
+    )
     args = ap.parse_args()
-    out = run(args.n, args.seed)
+    out = run(args.n, args.seed, tuple(args.obstacle_offset))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(out, f, indent=2, default=str)

@@ -517,13 +517,19 @@ def _check_overlaps(scene: Scene) -> None:
                 )
 
 
-def random_grasp_scenes(n: int, rng: np.random.Generator, obstacle_every: int = 3) -> list[Scene]:
+def random_grasp_scenes(
+    n: int,
+    rng: np.random.Generator,
+    obstacle_every: int = 3,
+    obstacle_offset: tuple[float, float] = (0.0, 0.02),
+) -> list[Scene]:
     """``n`` grasp scenes drawn from ``rng``: a test grid over the workspace ahead of the hand.
 
     Object diameter uniform in 2.5-10 cm, centre uniform in x -0.15..0.15 m, y 0.38..0.5 m
     (10-30 cm in front of the resting hand); every ``obstacle_every``-th scene (0: none) adds a
-    cylindrical obstacle of radius 1-1.5 cm 40-60% of the way from the hand to the object,
-    3-6 cm to one side of that line.  Draws that overlap the arm or each other are redrawn.
+    cylindrical obstacle of radius 1-1.5 cm 40-60% of the way from the hand to the object (the
+    article's Fig. 11 kind), shifted sideways by a distance uniform in ``obstacle_offset`` [m]
+    to either side.  Draws that overlap the arm or each other are redrawn.
     """
     v.integer("n", n, 0, 1_000_000)
     v.integer("obstacle_every", obstacle_every, 0, 1_000_000)
@@ -535,7 +541,7 @@ def random_grasp_scenes(n: int, rng: np.random.Generator, obstacle_every: int = 
         obstacles: list[Shape] = []
         if obstacle_every and len(scenes) % obstacle_every == obstacle_every - 1:
             f = rng.uniform(0.4, 0.6)
-            side = rng.choice([-1.0, 1.0]) * rng.uniform(0.03, 0.06)
+            side = rng.choice([-1.0, 1.0]) * rng.uniform(*obstacle_offset)
             ob = hand + f * (np.asarray(pos) - hand) + (side, 0.0)
             obstacles.append(Cylinder(pos=(ob[0], ob[1]), diameter=2 * rng.uniform(0.01, 0.015)))
         try:

@@ -395,6 +395,44 @@ class _Replay:
                 return np.zeros(len(idx))
         return dq
 
+    def _clear_direction(self, disp: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The transport displacement, turned if needed so that nothing hits an obstacle.
+
+        Tries ``disp`` rotated by 0, +-45, +-90, +-135 and 180 degrees and keeps the first whose
+        movement keeps the arm and the object 5 mm from every obstacle, asking MuJoCo's
+        collision pass (geom margins widened on a copy) at five points along it; ``disp``
+        itself if none does.
+        """
+        obstacles = np.asarray(self.scene.obstacle_geoms)
+        if not len(obstacles) or not np.any(disp):
+            return disp
+        m = copy.copy(self.m)
+        m.geom_margin[:] = 0.01
+        probe = mujoco.MjData(m)
+        adr = self.scene.object_qpos_adr
+        here = self.d.qpos[adr : adr + 2].copy()
+        arm = list(ARM_JOINTS)
+        start = self.ctrl.copy()
+        for turn in np.radians([0, 45, -45, 90, -90, 135, -135, 180]):
+            c, s_ = np.cos(turn), np.sin(turn)
+            step = np.array([c * disp[0] - s_ * disp[1], s_ * disp[0] + c * disp[1]])
+            goal = self._arm_shift(start, step)
+            clear = True
+            for f in (0.25, 0.5, 0.75, 1.0, 1.2):
+                probe.qpos[:] = self.d.qpos
+                probe.qpos[self.qadr[arm]] = start[arm] + min(f, 1.0) * (goal - start[arm])
+                probe.qpos[adr : adr + 2] = here + f * step
+                mujoco.mj_kinematics(m, probe)
+                mujoco.mj_collision(m, probe)
+                g = probe.contact.geom[: probe.ncon]
+                hit = np.isin(g, obstacles).any(axis=1) & (probe.contact.dist[: probe.ncon] < 0.005)
+                if hit.any():
+                    clear = False
+                    break
+            if clear:
+                return step
+        return disp
+
     def transport(self) -> float:
         """Move the grasp point by the transport displacement, then hold.  Returns the end."""
         p, d = self.p, self.d
@@ -403,7 +441,7 @@ class _Replay:
         dt = cs * p.timestep
         start = self.ctrl.copy()
         goal = start.copy()
-        disp = np.asarray(p.transport_displacement)
+        disp = self._clear_direction(np.asarray(p.transport_displacement))
         if np.linalg.norm(disp) > 0:
             goal[list(ARM_JOINTS)] = self._arm_shift(start, disp)
         n_move = max(1, round(p.transport_duration / dt))
