@@ -342,8 +342,11 @@ class Planner:
 
         # 7: the via posture; if no movement to the goal is clear, re-choose the goal among
         # the arm's other exact grasps (see PlannerParams.goal_retries).
-        found = self._search_via(checker, q0, goal, step)
-        if not found.ok and goal_choice.acceptable and p.goal_retries:
+        if hand_ok and arm_ok:
+            found = self._search_via(checker, q0, goal, step)
+        else:  # the goal already failed: keep the straight movement as the best attempt
+            found = self._straight(checker, q0, goal)
+        if not found.ok and hand_ok and arm_ok and p.goal_retries:
             for other in _arm_alternatives(
                 arm, goal, scene.target.centre, arm_cost, body_clear, p.goal_retries
             ):
@@ -358,8 +361,9 @@ class Planner:
                         True,
                     )
                     break
-        self.via_deadline = next_deadline(self.via_deadline, found.shell, found.ok, g)
-        if found.ok and found.shell > 0 and self.via_memory is not None:
+        if hand_ok and arm_ok:
+            self.via_deadline = next_deadline(self.via_deadline, found.shell, found.ok, g)
+        if found.ok and found.source != "start" and self.via_memory is not None:
             self.via_memory.add(found.via)
         via, via_ok, clear, T = found.via, found.ok, found.clear, found.time
         via_source, via_cycles, via_eval = found.source, found.cycles, found.evaluated
@@ -414,6 +418,19 @@ class Planner:
             goal_planning_s=t_goal - t0,
         )
 
+    def _straight(
+        self, checker: CollisionChecker, q0: NDArray[np.float64], goal: NDArray[np.float64]
+    ) -> _ViaFound:
+        """The movement with no detour (the via is the start), and whether it is clear."""
+        p = self.params
+        k = np.asarray(p.expense)
+        if p.instructed_time is not None:
+            T = float(p.instructed_time)
+        else:
+            T = float(common_time(displacement_deg(goal, q0), k))
+        clear = MovementClear(checker, checker.scene.arm, q0, goal, p.via_moments or p.g)
+        return _ViaFound(q0.copy(), clear.check(q0), "start", 0, 0, 1, clear, max(T, 1e-6))
+
     def _search_via(
         self,
         checker: CollisionChecker,
@@ -425,16 +442,10 @@ class Planner:
         p = self.params
         arm = checker.scene.arm
         k = np.asarray(p.expense)
-        alpha = displacement_deg(goal, q0)
-        T = (
-            float(p.instructed_time)
-            if p.instructed_time is not None
-            else float(common_time(alpha, k))
-        )
-        T = max(T, 1e-6)
-        clear = MovementClear(checker, arm, q0, goal, p.via_moments or p.g)
-        if clear.check(q0):
-            return _ViaFound(q0.copy(), True, "start", 0, 0, 1, clear, T)
+        straight = self._straight(checker, q0, goal)
+        clear, T = straight.clear, straight.time
+        if straight.ok:
+            return straight
         via_h = Hierarchy([clear, ViaCost(q0, k, T)])
         if self.via_memory is None:
             self.via_memory = PostureMemory(p.memory)
