@@ -44,6 +44,9 @@ from prehension.movement import SECONDS_PER_UNIT, Trajectory
 from prehension.scene import Scene
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
 
+#: Fewest moments checked along a movement by default (g at the article's grain of 0.01).
+MIN_MOMENTS = 100
+
 #: Table 1 expense factors used by default: 1.0 for every joint (the arm's middle value).
 DEFAULT_EXPENSE: tuple[float, ...] = (1.0,) * 9
 
@@ -69,7 +72,10 @@ class PlannerParams:
         refine: after the lattice search, take the arm's goal off the lattice: the cheapest
             (constraint 6) clear (constraint 4) arm posture that puts the grasp point exactly on
             the object's centre with the chosen hand shape (see ``_refine_arm``).
-        via_moments: moments checked along the movement; ``None`` uses g (the article).
+        via_moments: moments checked along the movement; ``None`` uses g (the article) but
+            never fewer than :data:`MIN_MOMENTS`: with fewer, the clearance that each moment
+            must keep for the movement between moments (half the motion since the previous
+            one) exceeds the gap the pads leave at the object, and no movement is clear.
         goal_retries: when no movement to the chosen goal is clear, try up to this many other
             arm postures that grasp the object with the same hand shape (the cheapest clear
             members of the family scanned by ``_refine_arm``, hand angles at least 15 degrees
@@ -428,7 +434,8 @@ class Planner:
             T = float(p.instructed_time)
         else:
             T = float(common_time(displacement_deg(goal, q0), k))
-        clear = MovementClear(checker, checker.scene.arm, q0, goal, p.via_moments or p.g)
+        moments = p.via_moments or max(p.g, MIN_MOMENTS)
+        clear = MovementClear(checker, checker.scene.arm, q0, goal, moments)
         return _ViaFound(q0.copy(), clear.check(q0), "start", 0, 0, 1, clear, max(T, 1e-6))
 
     def _search_via(
