@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -173,7 +174,7 @@ def test_all_writes_the_document(everything: tuple[Path, dict]) -> None:
 
 
 def test_feasible_fraction_counts_infeasible_rows() -> None:
-    rows = [
+    rows: list[dict[str, Any]] = [
         {"task": {"c": "a"}, "result": {"feasible": True}},
         {"task": {"c": "a"}, "result": {"feasible": False, "reason": "hand: aperture (x)"}},
         {"task": {"c": "b"}, "result": None, "error": "boom"},

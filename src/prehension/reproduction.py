@@ -304,6 +304,8 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """
     by_grain: dict[float, list[tuple[float, float]]] = {}
     attempts: dict[float, list[tuple[float, float]]] = {}
+    finals: dict[float, list[tuple[float, float]]] = {}
+    vias: dict[float, list[float]] = {}
     infeasible: dict[float, int] = {}
     for row in rows:
         g = float(row["task"]["grain"])
@@ -316,6 +318,11 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             by_grain.setdefault(g, []).append(
                 (100.0 * float(row["task"]["diameter"]), float(res["max_aperture_cm"]))
             )
+            if res.get("final_aperture_cm") is not None:
+                finals.setdefault(g, []).append(
+                    (100.0 * float(row["task"]["diameter"]), float(res["final_aperture_cm"]))
+                )
+                vias.setdefault(g, []).append(float(bool(res.get("has_via"))))
         else:
             infeasible[g] = infeasible.get(g, 0) + 1
     grains: dict[str, Any] = {}
@@ -328,6 +335,10 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             entry.update(fit.as_dict())
             pts_g.append(g)
             pts_s.append(fit.slope)
+        fin = np.array(finals.get(g, []), dtype=np.float64).reshape(-1, 2)
+        if len(fin) >= 2:
+            entry["final_aperture_on_size"] = _fit(fin[:, 0].tolist(), fin[:, 1].tolist())
+            entry["fraction_with_via"] = float(np.mean(vias[g]))
         every = np.array(attempts.get(g, []), dtype=np.float64).reshape(-1, 2)
         if len(every) >= 2:
             # For reference only: the best attempts of infeasible plans included.
@@ -541,21 +552,30 @@ def reproduce_table2(opts: RunOptions) -> dict[str, Any]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from prehension.sweep import run_sweep
-
     n = TABLE2_N if opts.n is None else opts.n
     tasks = table2_tasks(n, opts.seed, physics=opts.physics)
-    report = run_sweep(
-        tasks,
-        grasp_task,
-        opts.out / "table2.jsonl",
-        seed=opts.seed,
-        workers=opts.workers,
-        dask_address=opts.dask,
-        progress=opts.progress,
-        desc="table2",
-    )
+    report = _sweep("table2", tasks, opts)
     analysis = analyse_table2(report.rows)
+    # The wall time of a sweep that ran every task (kept when a later call only resumed it).
+    full: dict[str, Any] | None = None
+    if report.n_ran == len(tasks):
+        full = {
+            "wall_s": report.elapsed_s,
+            "workers": opts.workers,
+            "n_tasks": len(tasks),
+            "code": code_version(),
+        }
+    else:
+        import json
+
+        try:
+            old = json.loads((opts.out / "table2.json").read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("full_sweep") and old["full_sweep"].get("n_tasks") == len(tasks):
+            full = old["full_sweep"]
+        elif old.get("sweep_tasks_run") == len(tasks):
+            full = {"wall_s": old.get("sweep_elapsed_s"), "workers": None, "n_tasks": len(tasks)}
     data: dict[str, Any] = {
         "name": "table2",
         "seed": opts.seed,
@@ -568,6 +588,11 @@ def reproduce_table2(opts: RunOptions) -> dict[str, Any]:
         },
         "sweep_elapsed_s": report.elapsed_s,
         "sweep_tasks_run": report.n_ran,
+        "full_sweep": full,
+        "feasible_fraction": feasible_fraction(
+            report.rows, lambda r: f"1/g = {r['task']['grain']:.2f}"
+        ),
+        "regressions_on": "feasible grasps only",
         **analysis,
     }
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -582,13 +607,24 @@ def reproduce_table2(opts: RunOptions) -> dict[str, Any]:
             for r in report.rows
             if r["task"]["grain"] == g and (r["result"] or {}).get("feasible")
         ]
-        axes[0].scatter(xs, ys, s=8, label=f"1/g = {g:.2f}")
+        bad = [
+            (100 * r["task"]["diameter"], r["result"]["max_aperture_cm"])
+            for r in report.rows
+            if r["task"]["grain"] == g
+            and not (r["result"] or {}).get("feasible")
+            and (r["result"] or {}).get("max_aperture_cm") is not None
+        ]
+        if bad:
+            axes[0].scatter(
+                *zip(*bad), s=6, marker="x", alpha=0.35, label=f"1/g = {g:.2f}, infeasible"
+            )
+        axes[0].scatter(xs, ys, s=8, label=f"1/g = {g:.2f}, feasible")
         entry = analysis["grains"].get(f"{g:.2f}", {})
         if "slope" in entry:
             xx = np.array([2.5, 10.0])
             axes[0].plot(xx, entry["slope"] * xx + entry["intercept"])
     axes[0].set(xlabel="object size [cm]", ylabel="maximum aperture [cm]", title="Table 2")
-    axes[0].legend()
+    axes[0].legend(fontsize=7)
     ours = [(float(k), e["slope"]) for k, e in analysis["grains"].items() if "slope" in e]
     if ours:
         axes[1].plot([o[0] for o in ours], [o[1] for o in ours], "o", label="ours")
@@ -644,10 +680,14 @@ def _plt() -> Any:
     return plt
 
 
+#: The last sweep report of each result in this process (read by :func:`_timed`).
+_LAST_REPORT: dict[str, Any] = {}
+
+
 def _sweep(name: str, tasks: list[dict[str, Any]], opts: RunOptions) -> Any:
     from prehension.sweep import run_sweep
 
-    return run_sweep(
+    report = run_sweep(
         tasks,
         grasp_task,
         opts.out / f"{name}.jsonl",
@@ -657,6 +697,8 @@ def _sweep(name: str, tasks: list[dict[str, Any]], opts: RunOptions) -> Any:
         progress=opts.progress,
         desc=name,
     )
+    _LAST_REPORT[name] = report
+    return report
 
 
 def _res(row: Mapping[str, Any]) -> dict[str, Any]:
@@ -1001,19 +1043,22 @@ def reproduce_speed(opts: RunOptions) -> dict[str, Any]:
 def _compare_speed(d: dict[str, Any]) -> list[dict[str, Any]]:
     p = d.get("paired_fast_minus_slow_overshoot_cm", {})
     m = p.get("mean")
-    ok = None if m is None else m > 0.05
+    per = d.get("per_time", {})
+    means = [per[k].get("mean_overshoot_cm") for k in per]
+    mono = all(a is not None and b is not None and a >= b for a, b in zip(means, means[1:]))
     return [
         _cmp(
             f"max aperture at time {SPEED_TIMES[0]:g} minus at {SPEED_TIMES[-1]:g} "
-            "(same objects) [cm]",
+            f"(same objects, n={p.get('n')}) [cm]",
             "> 0 (faster is wider)",
             m,
-            _verdict(
-                ok,
-                "in our planner the instructed time scales the travel costs of "
-                "every candidate alike, so it changes neither the chosen goal nor the "
-                "via, and the aperture's path in normalised time is fixed",
-            ),
+            _verdict(None if m is None else m > 0.05, "no wider aperture when faster"),
+        ),
+        _cmp(
+            "mean overshoot (max aperture - size) per instructed time " + "/".join(per) + " [cm]",
+            "falls as the time grows",
+            " / ".join(_fmt(x) for x in means),
+            _verdict(mono, "not monotonic in the instructed time"),
         ),
     ]
 
@@ -1136,10 +1181,9 @@ def _compare_detour(d: dict[str, Any]) -> list[dict[str, Any]]:
                 f"{label}: max aperture time - low-velocity onset [% MT]",
                 "near 0 (max aperture near the onset)",
                 lag,
-                _verdict(
-                    None if lag is None else abs(lag) < 15.0,
-                    "the maximum aperture is not near the onset",
-                ),
+                _verdict(None, "no low-velocity phase found")
+                if lag is None
+                else _verdict(abs(lag) < 15.0, "the maximum aperture is not near the onset"),
             )
         )
     return out
@@ -1392,14 +1436,16 @@ def _compare_expense(d: dict[str, Any]) -> list[dict[str, Any]]:
     out = []
     for nm, e in d.get("per_joint", {}).items():
         a, b = e.get("baseline_mean_deg"), e.get("raised_mean_deg")
-        ok = None if a is None or b is None else b < a - 0.05
-        if ok is False and nm == "shoulder":
+        ok = None if a is None or b is None else b < 0.95 * a
+        if ok is False and a is not None and a < 1.0:
+            why = "it barely moves even at expense 1 (mean < 1 deg): nothing to reduce"
+        elif ok is False and nm == "shoulder":
             why = (
                 "with the grasp point pinned to the object the shoulder's angle is nearly "
                 "fixed by the target"
             )
         else:
-            why = "the joint does not move less"
+            why = "its mean displacement falls by less than 5 %"
         out.append(
             _cmp(
                 f"{nm}: mean displacement, expense 1 / {EXPENSE_RAISED:g} [deg]",
@@ -1610,6 +1656,17 @@ def _compare_table2(d: dict[str, Any]) -> list[dict[str, Any]]:
                 ),
             )
         )
+        fa = e.get("final_aperture_on_size")
+        if fa:
+            out.append(
+                _cmp(
+                    f"1/g = {g}: FINAL aperture on size, slope / intercept / R^2 (reference)",
+                    "(max aperture) "
+                    + " / ".join(_fmt(art.get(k)) for k in ("slope", "intercept", "r2")),
+                    f"{_fmt(fa['slope'])} / {_fmt(fa['intercept'])} / {_fmt(fa['r2'])}",
+                    _verdict(None, "a different measure; see the notes"),
+                )
+            )
         aa = e.get("all_attempts")
         if aa:
             out.append(
@@ -1631,6 +1688,18 @@ def _compare_table2(d: dict[str, Any]) -> list[dict[str, Any]]:
                     _verdict(ok, "see the notes"),
                 )
             )
+    full = d.get("full_sweep") or {}
+    if full.get("wall_s") is not None:
+        w = full.get("workers")
+        out.append(
+            _cmp(
+                f"wall time of the whole sweep ({full['n_tasks']} grasps, "
+                f"{'all cores' if w is None else w} workers) [s]",
+                "issue 8 target: < 120 on the 2-core machine",
+                float(full["wall_s"]),
+                _verdict(float(full["wall_s"]) < 120.0, "slower than the target"),
+            )
+        )
     line = d.get("slope_vs_grain")
     art = ARTICLE_SLOPE_VS_GRAIN
     if line is not None:
@@ -1701,15 +1770,122 @@ TITLES = {
     "experiment": "The experiment: 9 targets x 27 expense combinations",
 }
 #: Notes on each result (our set-up choices, known reasons for differences).
-NOTES: dict[str, str] = {}
+NOTES: dict[str, str] = {
+    "fig4": (
+        "Set-up: a 5 cm cylinder 30 cm straight ahead of the resting hand, home start posture, "
+        "Table 1 parameters, one seeded planner. Measures on the planned trajectory (201 "
+        "samples); a joint reverses when its velocity holds both signs above 5 % of its peak "
+        "and 0.01 rad/s (`prehension.measures`). Where the thumb reverses, it is the thumb's "
+        "part of the via back-and-forth (eq. 14, net zero) that the planner chose to clear the "
+        "object: any digit joint with a via offset larger than its net displacement reverses."
+    ),
+    "table2": (
+        "Set-up: the 38 x 10 cm rectangle is centred on the body midline, 15-25 cm beyond the "
+        "resting hand (the article gives no finer placement); the same 600 objects at every "
+        "grain; each grasp a fresh planner seeded from its task id (the article ran its 600 in "
+        "sequence with one memory); deadline min(15, g). Fits are over feasible grasps only. "
+        "Why ours differ: (1) from the home posture the straight movement to the goal is never "
+        "clear, so every feasible grasp uses a via posture, and the digits' via back-and-forth "
+        "adds an overshoot to the maximum aperture that varies from grasp to grasp; the FINAL "
+        "aperture (the goal's aperture) follows size almost exactly as the article's .01 line "
+        "does (the reference row above), i.e. the article's near-perfect .01 line behaves like "
+        "our goal aperture, not our maximum aperture. (2) At the coarse grains .05 and .10 our "
+        "planner finds no clear via movement for (almost) any object (the reasons column), so "
+        "there is no feasible-only fit and no slope-on-grain line; the rows marked 'reference "
+        "only' fit the best (infeasible) attempts and are not the article's measure. The "
+        "article reports no infeasible plans; its collision test is not described in enough "
+        "detail to say why it found clear movements at these grains."
+    ),
+    "size": (
+        "Set-up: 600 grasps from the home posture to one place (Fig. 4's, 30 cm ahead), sizes "
+        "uniform in 2.5-10 cm, each grasp its own seeded planner (the spread comes from the "
+        "planners' random memories). Via overshoot index = sum of |via - start| over the six "
+        "index and thumb joints [deg]; the groups split at its median. A time of 0 % means "
+        "the hand only closes (a small object, narrower than the start aperture), 100 % that "
+        "it only opens; these grasps are kept in the fits."
+    ),
+    "speed": (
+        "Set-up: the same objects (drawn as for Table 2) at every instructed time, compared "
+        "pairwise over objects feasible at both extreme times. In our planner the instructed "
+        "time T enters only the travel costs (eq. 6), scaling the costs of the candidates "
+        "alike at a given T, so any effect on the aperture comes through which goal and via "
+        "postures win; look at the per-time row for whether the effect is monotonic."
+    ),
+    "distance": (
+        "Set-up: 5 cm cylinders straight ahead of the resting hand at 20-40 cm; 'no systematic "
+        "effect' is taken as a change of less than 5 % of the movement time over the 20 cm "
+        "range, or R^2 < 0.05. The time of our maximum aperture is set by the digits' via "
+        "back-and-forth (largest at 50 % of the movement) against their net opening; why that "
+        "balance shifts with distance we have not isolated."
+    ),
+    "detour": (
+        "Set-up: the obstacle of Fig. 11 (a 2.4 cm post between the hand and a 4 cm object); "
+        "ratio 4:1 = arm joints' expense 2.0 and the six digit joints' 0.5; 1:1 = all 1.0. "
+        "Low-velocity phase: two wrist-speed peaks each of prominence >= 10 % of the peak "
+        "(`prehension.measures.low_velocity_phase`); the article's Fig. 10 task is a detour "
+        "around an obstacle, its exact geometry is not given. Where ours finds none, the wrist "
+        "speed shows a shoulder (a slowing with a small second bump, see the plot) whose "
+        "prominence is under the 10 % threshold."
+    ),
+    "obstacle": (
+        "Set-up: the same obstacle and object as the detour, Table 1 parameters, 10 seeds; the "
+        "plot shows the planned arm (blue) at 9 moments and the straight path (red), which "
+        "collides with the obstacle."
+    ),
+    "practice": (
+        "Set-up: ONE planner (memory and deadline kept) plans successive reaches to a 4.5-5.5 "
+        "cm cylinder within 1 cm of Fig. 4's place. The deadline after each trial follows the "
+        "article's rule (down after a success, up after a failure)."
+    ),
+    "expense": (
+        "Set-up: 20 targets drawn in Table 2's rectangle (4 cm cylinders); per arm joint, its "
+        "expense raised from 1 to 3 with the others at 1; displacement = |goal - start| of "
+        "that joint, over targets feasible in both conditions. With the grasp point pinned to "
+        "the object the shoulder's angle is nearly fixed by the target, so it has little room "
+        "to compensate; the elbow and the wrist trade (a dearer elbow moves less and the "
+        "wrist makes up for it, see `other_joints_mean_change_deg` in expense.json), while our "
+        "wrist moves only a few degrees at the goal even at expense 1, leaving little to "
+        "reduce."
+    ),
+    "experiment": (
+        "Set-up: targets 20, 30, 40 cm from the resting hand (0, 20) cm at 45, 90, 135 degrees "
+        "from the +x axis (45: to the right, behind the back of the hand, whose fingers point "
+        "to -x); 3 cm cylinders; 27 shoulder/elbow/wrist expense combinations of 0.5, 1.0, "
+        "1.5 with fingers 1; 100 samples per movement. Curvature = largest distance of the "
+        "shoulder-elbow joint path from its chord over the chord's length; the means are over "
+        "feasible grasps, and the 45 degree targets are the least often feasible (see the "
+        "table), so their mean rests on fewer grasps. The plots use the "
+        "article's best-fitting 0.5/0.5/1.5. The article's fit to participants cannot be "
+        "redone without their paths."
+    ),
+}
 
 
 def _timed(name: str, opts: RunOptions) -> dict[str, Any]:
+    import json
     import time
 
+    try:
+        previous = json.loads((opts.out / f"{name}.json").read_text())
+    except (OSError, ValueError):
+        previous = {}
+    _LAST_REPORT.pop(name, None)
     t0 = time.perf_counter()
     data = RESULTS[name](opts)
     data["elapsed_s"] = time.perf_counter() - t0
+    report = _LAST_REPORT.get(name)
+    if report is not None and "full_sweep" not in data:
+        # The wall time of a sweep that ran every task, kept when a later call resumes it.
+        old = previous.get("full_sweep") or {}
+        if report.n_ran == report.n_tasks:
+            data["full_sweep"] = {
+                "wall_s": report.elapsed_s,
+                "workers": opts.workers,
+                "n_tasks": report.n_tasks,
+                "code": code_version(),
+            }
+        elif old.get("n_tasks") == report.n_tasks:
+            data["full_sweep"] = old
     rows_file = opts.out / f"{name}.jsonl"
     if rows_file.exists():
         # Sum of the tasks' own times, also right for a resumed sweep [s].
@@ -1720,6 +1896,51 @@ def _timed(name: str, opts: RunOptions) -> dict[str, Any]:
     data["comparison"] = COMPARE[name](data)
     write_json(opts.out / f"{name}.json", data)
     return data
+
+
+def code_version() -> str:
+    """The git commit of the working directory's repository (short), with ``+modified``
+    and the changed package files when they differ from it; ``"unknown"`` outside git.
+
+    The environment variable ``PREHENSION_CODE_VERSION``, when set, is returned instead (for a
+    run from an exported snapshot of a commit).
+    """
+    import subprocess
+
+    if os.environ.get("PREHENSION_CODE_VERSION"):
+        return os.environ["PREHENSION_CODE_VERSION"]
+
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        changed = subprocess.run(
+            ["git", "status", "--porcelain", "--", "src/prehension", "models"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    files = [ln[3:].rsplit("/", 1)[-1] for ln in changed if ln.strip()]
+    files = [f for f in files if f != "reproduction.py"]
+    if not head:
+        return "unknown"
+    return head + (f"+modified({','.join(files)})" if files else "")
+
+
+def _n_of(d: Mapping[str, Any]) -> int:
+    ff = d.get("feasible_fraction") or {}
+    return int(sum(e["n"] for e in ff.values())) if ff else 1
+
+
+def _full(d: Mapping[str, Any]) -> str:
+    full = d.get("full_sweep") or {}
+    if full.get("wall_s") is None:
+        return "n/a"
+    w = full.get("workers")
+    code = full.get("code", "?")
+    return f"{_fmt(float(full['wall_s']), 4)} ({'all cores' if w is None else w}; {code})"
 
 
 def write_doc(results: Mapping[str, Mapping[str, Any]], opts: RunOptions) -> Path:
@@ -1736,11 +1957,23 @@ def write_doc(results: Mapping[str, Mapping[str, Any]], opts: RunOptions) -> Pat
         + f"; seed {opts.seed}. Infeasible plans are kept as rows with `feasible=false` and their",
         "reason; every regression and mean below is over **feasible grasps only**.",
         "",
-        "Times: `wall` is this run's wall time (short where a sweep resumed from its results",
-        "file); `tasks` is the sum of the grasps' own times over the whole sweep.",
+        "Verdicts: 'matches' for a qualitative claim when the sign or order agrees; for "
+        "numbers when",
+        "Table 2's slope is within 0.05 of the article's, the slope on grain within 0.3, the",
+        "Fig. 4 timing within 8 % of the movement time, the grain for slope .77 within 0.05,",
+        "a dearer joint's mean displacement at least 5 % smaller;",
+        "'not measurable' when the needed data (or a feasible grasp) is missing.",
         "",
-        "| result | grasps | feasible | wall [s] | tasks [s] |",
-        "|---|---|---|---|---|",
+        "Times: `sweep wall` is the wall time of the call that ran every grasp of the sweep",
+        "(with its worker count; a later call that only resumes keeps it); `this run` is the",
+        "wall time of the call that wrote this page; `tasks` is the sum of the grasps' own",
+        "times; the commit is that of the code that ran the sweep. Measured on the shared",
+        "2-core development machine (other jobs running). Results without a sweep (fig4,",
+        f"practice) were computed by this run's code ({code_version()}).",
+        "",
+        "| result | grasps | feasible | sweep wall [s] (workers; commit) | this run [s] "
+        "| tasks [s] |",
+        "|---|---|---|---|---|---|",
     ]
     for name, d in results.items():
         ff = d.get("feasible_fraction") or {}
@@ -1748,8 +1981,20 @@ def write_doc(results: Mapping[str, Mapping[str, Any]], opts: RunOptions) -> Pat
         feas = sum(e["feasible"] for e in ff.values()) if ff else int(bool(d.get("feasible")))
         lines.append(
             f"| [{name}](#{name}) | {tot} | {feas} ({100 * feas / max(tot, 1):.0f}%) | "
-            f"{_fmt(d.get('elapsed_s'), 4)} | {_fmt(d.get('tasks_total_s'), 4)} |"
+            f"{_full(d)} | {_fmt(d.get('elapsed_s'), 4)} | {_fmt(d.get('tasks_total_s'), 4)} |"
         )
+    total = sum(
+        float((d.get("full_sweep") or {}).get("wall_s") or d.get("elapsed_s") or 0.0)
+        for d in results.values()
+    )
+    lines += [
+        "",
+        f"Sizes: {', '.join(f'{k} {_n_of(d)}' for k, d in results.items())} grasps "
+        "(the article's sizes where it gives them: Table 2 600 per grain, Figs. 5-7 600, "
+        "the experiment 9 targets x 27 combinations; our defaults elsewhere, see each "
+        f"section). Sum of the sweep wall times and the other results' times: "
+        f"{total / 60:.1f} min.",
+    ]
     lines.append("")
     for name, d in results.items():
         lines += [f'<a id="{name}"></a>', f"## {TITLES.get(name, name)}", ""]
