@@ -2,14 +2,16 @@
 """Speed of the planner, the replay and the renderer, each beside a baseline measured in the
 same run.  Prints one JSON line.
 
-    MUJOCO_GL=egl python scripts/benchmark.py [--quick] [--skip-video]
+    MUJOCO_GL=egl python scripts/benchmark.py [--quick] [--skip-video] [--table2]
 
 Keys: goal_plan_ms_median (hand and arm goal, default task, Table 1 parameters),
 grasp_plan_ms_median (goal plus via, an intermediate obstacle), posture_eval_us (planning
 time per posture ranked), naive_loop_us (a plain Python loop of mj_kinematics + mj_collision
 on the same scene model) and their ratio, replay_realtime_factor, video_fps, raw_render_fps and
-their ratio.  Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
-posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw.
+their ratio, and with --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
+Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
+posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw,
+Table 2 under 120 s.
 """
 
 from __future__ import annotations
@@ -46,10 +48,31 @@ def naive_loop_us(scene, n: int = 5000) -> float:
     return (time.perf_counter() - t0) / n * 1e6
 
 
+def table2_full_s(workers: int = 2, n: int = 600) -> float:
+    """Wall time [s] of the full Table 2 sweep (3 grains x n grasps) on ``workers`` processes."""
+    from prehension.reproduction import grasp_task, table2_tasks
+    from prehension.sweep import run_sweep
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run_sweep(
+            table2_tasks(n, seed=0),
+            grasp_task,
+            Path(tmp) / "t2.jsonl",
+            seed=0,
+            workers=workers,
+            progress=False,
+        )
+        return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--skip-video", action="store_true", help="leave out the render benchmark")
+    ap.add_argument(
+        "--table2", action="store_true", help="also time the full Table 2 sweep (minutes)"
+    )
     args = ap.parse_args()
     reps = 3 if args.quick else 7
     out: dict[str, float | int | str] = {}
@@ -122,6 +145,8 @@ def main() -> None:
         out["video_fps"] = r["video_fps"]
         out["raw_render_fps"] = r["raw_render_fps"]
         out["video_to_raw_ratio"] = r["ratio"]
+    if args.table2:
+        out["table2_full_s"] = table2_full_s()
     print(json.dumps({k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}))
 
 
