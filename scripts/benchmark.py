@@ -87,9 +87,7 @@ def main() -> None:
         plan = planner.plan(scene)
         total = (time.perf_counter() - t0) * 1000
         goal_ms.append(total)
-        goal_only.append(
-            total * (1 - plan.via_postures_evaluated / max(1, plan.postures_evaluated))
-        )
+        goal_only.append(plan.goal_planning_s * 1000)
         per_posture.append(plan.planning_s / max(1, plan.postures_evaluated) * 1e6)
     out["goal_plan_ms_median"] = statistics.median(goal_only)
     out["default_grasp_plan_ms_median"] = statistics.median(goal_ms)
@@ -97,7 +95,7 @@ def main() -> None:
     out["posture_eval_to_naive_ratio"] = out["posture_eval_us"] / out["naive_loop_us"]
 
     obstacle = compose(
-        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(0.02, 0.37), diameter=0.03)]
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
     )
     grasp_ms, feasible = [], 0
     for seed in range(reps):
