@@ -5,10 +5,12 @@ same run.  Prints one JSON line.
     MUJOCO_GL=egl python scripts/benchmark.py [--quick] [--skip-video] [--table2]
 
 Keys: goal_plan_ms_median (hand and arm goal, default task, Table 1 parameters),
-grasp_plan_ms_median (goal plus via, an intermediate obstacle), posture_eval_us (planning
-time per posture ranked), naive_loop_us (a plain Python loop of mj_kinematics + mj_collision
-on the same scene model) and their ratio, replay_realtime_factor, video_fps, raw_render_fps and
-their ratio, and with --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
+grasp_plan_ms_median (goal plus via, an intermediate obstacle), posture_eval_us (goal
+planning time per goal posture ranked; grasp_posture_eval_us: the whole plan's time per
+posture, via candidates included), naive_loop_us (a plain Python loop of mj_kinematics +
+mj_collision on the same scene model) and their ratio, replay_realtime_factor, video_fps,
+raw_render_fps and their ratio, rrtconnect_ms_median with both planners' deepest penetration
+on the dense re-check, and with --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
 Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
 posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw,
 Table 2 under 120 s.
@@ -80,7 +82,7 @@ def main() -> None:
     out["naive_loop_us"] = naive_loop_us(scene)
 
     goal_ms, goal_only = [], []
-    per_posture = []
+    per_posture, per_posture_all = [], []
     for seed in range(reps):
         planner = Planner(PlannerParams(), rng=np.random.default_rng(seed))
         t0 = time.perf_counter()
@@ -88,11 +90,14 @@ def main() -> None:
         total = (time.perf_counter() - t0) * 1000
         goal_ms.append(total)
         goal_only.append(plan.goal_planning_s * 1000)
-        per_posture.append(plan.planning_s / max(1, plan.postures_evaluated) * 1e6)
+        goal_postures = plan.postures_evaluated - plan.via_postures_evaluated
+        per_posture.append(plan.goal_planning_s / max(1, goal_postures) * 1e6)
+        per_posture_all.append(plan.planning_s / max(1, plan.postures_evaluated) * 1e6)
     out["goal_plan_ms_median"] = statistics.median(goal_only)
     out["default_grasp_plan_ms_median"] = statistics.median(goal_ms)
     out["posture_eval_us"] = statistics.median(per_posture)
     out["posture_eval_to_naive_ratio"] = out["posture_eval_us"] / out["naive_loop_us"]
+    out["grasp_posture_eval_us"] = statistics.median(per_posture_all)
 
     obstacle = compose(
         Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
