@@ -10,7 +10,8 @@ planning time per goal posture ranked; grasp_posture_eval_us: the whole plan's t
 posture, via candidates included), naive_loop_us (a plain Python loop of mj_kinematics +
 mj_collision on the same scene model) and their ratio, replay_realtime_factor, video_fps,
 raw_render_fps and their ratio, rrtconnect_ms_median with both planners' deepest penetration
-on the dense re-check, and with --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
+on the dense re-check, and with --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2
+processes).
 Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
 posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw,
 Table 2 under 120 s.
