@@ -233,6 +233,10 @@ class Arm:
         )
         return reach + min(radius, 0.05)
 
+    @cached_property
+    def _complex_offsets(self) -> dict[str, complex]:
+        return {k: complex(v[0], v[1]) for k, v in self._offsets.items()}
+
     def in_limits(self, posture: NDArray[np.float64], atol: float = 1e-12) -> NDArray[np.bool_]:
         """Whether each posture of a ``(..., 9)`` batch lies within the joint limits."""
         p = np.asarray(posture)
@@ -254,46 +258,57 @@ class Arm:
             tips, shape (..., 11, 2).
         """
         q = np.asarray(posture, dtype=np.float64)
-        o = self._offsets
-
-        def rot(angle: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-            c, s = np.cos(angle), np.sin(angle)
-            return np.stack((c * v[0] - s * v[1], s * v[0] + c * v[1]), axis=-1)
-
+        o = self._complex_offsets
+        # Points as complex numbers x + iy: turning a segment by angle a is a product with
+        # exp(ia), so every absolute segment angle costs one complex exponential.
         a_upper = q[..., 0]
         a_fore = a_upper + q[..., 1]
         a_hand = a_fore + q[..., 2]
-        shoulder = np.broadcast_to(self.shoulder_xy, (*q.shape[:-1], 2))
-        elbow = shoulder + rot(a_upper, o["upper"])
-        wrist = elbow + rot(a_fore, o["fore"])
-        index_base = wrist + rot(a_hand, o["palm"])
         a_i1 = a_hand + q[..., 4]
         a_i2 = a_i1 + q[..., 5]
         a_i3 = a_i2 + q[..., 6]
-        i2 = index_base + rot(a_i1, o["i1"])
-        i3 = i2 + rot(a_i2, o["i2"])
-        index_tip = i3 + rot(a_i3, o["i3"])
-        thumb_base = wrist + rot(a_hand, o["thumb0"])
         a_t1 = a_hand + q[..., 3]
         a_t2 = a_t1 + q[..., 7]
         a_t3 = a_t2 + q[..., 8]
-        t2 = thumb_base + rot(a_t1, o["t1"])
-        t3 = t2 + rot(a_t2, o["t2"])
-        thumb_tip = t3 + rot(a_t3, o["t3"])
-        joints = np.stack(
-            (shoulder, elbow, wrist, thumb_base, index_base, i2, i3, t2, t3, index_tip, thumb_tip),
-            axis=-2,
+        turn = np.exp(1j * np.stack((a_upper, a_fore, a_hand, a_i1, a_i2, a_i3, a_t1, a_t2, a_t3)))
+        shoulder = np.broadcast_to(complex(*self.shoulder_xy), q.shape[:-1])
+        elbow = shoulder + o["upper"] * turn[0]
+        wrist = elbow + o["fore"] * turn[1]
+        index_base = wrist + o["palm"] * turn[2]
+        thumb_base = wrist + o["thumb0"] * turn[2]
+        i2 = index_base + o["i1"] * turn[3]
+        i3 = i2 + o["i2"] * turn[4]
+        t2 = thumb_base + o["t1"] * turn[6]
+        t3 = t2 + o["t2"] * turn[7]
+        points = np.stack(
+            (
+                shoulder,
+                elbow,
+                wrist,
+                thumb_base,
+                index_base,
+                i2,
+                i3,
+                t2,
+                t3,
+                i3 + o["i3"] * turn[5],
+                t3 + o["t3"] * turn[8],
+                i3 + o["ipad"] * turn[5],
+                t3 + o["tpad"] * turn[8],
+            ),
+            axis=-1,
         )
+        xy = np.stack((points.real, points.imag), axis=-1)  # (..., 13, 2)
         return PlanarPoints(
-            shoulder=shoulder,
-            elbow=elbow,
-            wrist=wrist,
-            index_base=index_base,
-            index_tip=index_tip,
-            thumb_tip=thumb_tip,
-            index_pad=i3 + rot(a_i3, o["ipad"]),
-            thumb_pad=t3 + rot(a_t3, o["tpad"]),
-            joints=joints,
+            shoulder=xy[..., 0, :],
+            elbow=xy[..., 1, :],
+            wrist=xy[..., 2, :],
+            index_base=xy[..., 4, :],
+            index_tip=xy[..., 9, :],
+            thumb_tip=xy[..., 10, :],
+            index_pad=xy[..., 11, :],
+            thumb_pad=xy[..., 12, :],
+            joints=xy[..., :11, :],
             hand_angle=a_hand,
         )
 
