@@ -18,10 +18,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +36,7 @@ from prehension.baselines.base import (
     in_joint_limits,
 )
 from prehension.collision import CollisionChecker, recheck
+from prehension.fileio import write_bytes
 from prehension.scene import Cylinder, Scene, compose
 from prehension.simulate import replay
 
@@ -120,11 +119,7 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _write(path: Path, text: str | bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(text.encode() if isinstance(text, str) else text)
-    os.replace(tmp, path)
+    write_bytes(path, text.encode() if isinstance(text, str) else text)
 
 
 def figure(scene: Scene, plans: dict[str, BaselinePlan], title: str, path: Path) -> None:

@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from prehension.errors import PrehensionError  # noqa: E402
+from prehension.fileio import write_json  # noqa: E402
 from prehension.model import JOINT_NAMES  # noqa: E402
 from prehension.planner import DEFAULT_EXPENSE, Planner, PlannerParams  # noqa: E402
 from prehension.scene import (  # noqa: E402
@@ -113,14 +112,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def _write_json(doc: dict[str, Any], path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        json.dump(doc, f, indent=2)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     out: Path = args.out
@@ -188,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         from prehension.measures import kinematics_summary
 
         doc["kinematics"] = kinematics_summary(trajectory)
-        _write_json(doc, json_path)
+        write_json(json_path, doc)
         print(f"grasp_demo: infeasible: {plan.reason} (record: {json_path})", file=sys.stderr)
         return 1
 
@@ -209,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         plots = kinematic_plots(record, out / "grasp_kinematics.png")
         doc["outputs"] = {"video": str(video), "still": str(still), "plots": str(plots)}
     doc["outputs"]["json"] = str(json_path)
-    _write_json(doc, json_path)
+    write_json(json_path, doc)
     for name, path in doc["outputs"].items():
         print(f"{name:>6}: {path}")
     phys = doc.get("physics", {})

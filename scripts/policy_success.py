@@ -15,15 +15,13 @@ episode.  With ``--out`` it also writes the rates as JSON (atomically).
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from prehension.fileio import write_json
 from prehension.tasks import ALL_TASKS, PlannerPolicy, load
 
 
@@ -84,11 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{args.out.name}.", dir=args.out.parent)
-        with os.fdopen(fd, "w") as fh:
-            json.dump(rates, fh, indent=2)
-        os.replace(tmp, args.out)
+        write_json(args.out, rates)
     return 0
 
 

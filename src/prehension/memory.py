@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections import deque
 from collections.abc import Iterable
 from pathlib import Path
@@ -14,6 +12,7 @@ from numpy.typing import NDArray
 
 from prehension import validation as v
 from prehension.errors import MemoryFileError
+from prehension.fileio import write_json
 from prehension.model import JOINT_NAMES
 
 _FORMAT = "prehension-posture-memory"
@@ -73,17 +72,7 @@ class PostureMemory:
             "capacity": self.capacity,
             "postures_rad": self.array().tolist(),
         }
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w") as f:
-                json.dump(doc, f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_json(path, doc, indent=None)
         return path
 
     @classmethod

@@ -15,8 +15,6 @@ The time series come from :func:`prehension.measures.kinematics`, which reads a 
 
 from __future__ import annotations
 
-import os
-import threading
 from pathlib import Path
 
 import matplotlib
@@ -29,6 +27,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from prehension import measures  # noqa: E402
 from prehension import validation as v  # noqa: E402
 from prehension.errors import InvalidInputError, RenderError  # noqa: E402
+from prehension.fileio import atomic_path  # noqa: E402
 from prehension.model import JOINT_NAMES, Arm  # noqa: E402
 from prehension.movement import Trajectory  # noqa: E402
 from prehension.record import Record  # noqa: E402
@@ -164,15 +163,11 @@ def kinematic_plots(
     if out.suffix.lower() != ".png":
         raise InvalidInputError("path", f"must end in .png, got {out.name!r}")
     fig = kinematic_figure(record_or_trajectory, title=title, size=size, dpi=dpi, arm=arm)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.{os.getpid()}.{threading.get_ident()}.tmp.png")
     try:
-        fig.savefig(str(tmp), format="png", dpi=dpi)
-        os.replace(tmp, out)
+        with atomic_path(out, suffix=".png") as tmp:
+            fig.savefig(str(tmp), format="png", dpi=dpi)
     except OSError as exc:
         raise RenderError(f"cannot write the plots to {out}: {exc}") from exc
-    finally:
-        tmp.unlink(missing_ok=True)
     return out
 
 

@@ -69,6 +69,7 @@ from numpy.typing import NDArray  # noqa: E402
 
 from prehension import validation as v  # noqa: E402
 from prehension.errors import InvalidInputError, RenderError  # noqa: E402
+from prehension.fileio import atomic_path  # noqa: E402
 from prehension.model import INDEX_PAD_SITE, THUMB_PAD_SITE  # noqa: E402
 from prehension.movement import Trajectory  # noqa: E402
 from prehension.record import CLOSE, REACH, Record  # noqa: E402
@@ -626,13 +627,8 @@ def _write_png(image: NDArray[np.uint8], path: str | Path) -> Path:
     out = Path(path)
     if out.suffix.lower() != ".png":
         raise InvalidInputError("path", f"must end in .png, got {out.name!r}")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_name(out, ".png")
-    try:
+    with atomic_path(out, suffix=".png") as tmp:
         imageio.imwrite(str(tmp), image, format="PNG")
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
     return out
 
 

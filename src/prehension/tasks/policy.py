@@ -24,7 +24,6 @@ from __future__ import annotations
 import copy
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from numpy.typing import NDArray
 
 from prehension import validation as v
 from prehension.errors import InvalidInputError
+from prehension.fileio import atomic_path
 from prehension.model import INDEX_PAD_SITE, PAD_BODIES, THUMB_PAD_SITE, Arm
 from prehension.movement import main_fraction
 from prehension.planner import Plan, Planner, PlannerParams
@@ -403,15 +403,8 @@ class PlannerPolicy:
         arrays["plan_goal"] = np.array([p[2] for p in plans]).reshape(-1, 9)
         arrays["plan_via"] = np.array([p[3] for p in plans]).reshape(-1, 9)
         arrays["plan_duration"] = np.array([p[4] for p in plans], dtype=np.float64)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_path(target, suffix=".tmp") as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
         return target
 
 
