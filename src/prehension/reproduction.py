@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from prehension.errors import InvalidInputError
+from prehension.fileio import atomic_path, write_text
 from prehension.model import FINGER_JOINTS, HOME_POSTURE_DEG
 
 #: The article's Table 2: grain -> (slope, intercept, R^2) of max aperture [cm] on size [cm].
@@ -366,13 +367,10 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def write_json(path: Path, data: Mapping[str, Any]) -> None:
-    """Write ``data`` as indented JSON through a temporary file and ``os.replace``."""
+    """Write ``data`` as indented JSON, atomically (:mod:`prehension.fileio`)."""
     import json
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(_jsonable(data), indent=2, allow_nan=True) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(_jsonable(data), indent=2, allow_nan=True) + "\n")
 
 
 def save_figure(fig: Any, path: Path, small: Path | None = None) -> None:
@@ -386,11 +384,8 @@ def save_figure(fig: Any, path: Path, small: Path | None = None) -> None:
     for folder, dpi in ((path.parent, 110), (small, 55)):
         if folder is None:
             continue
-        folder.mkdir(parents=True, exist_ok=True)
-        target = folder / path.name
-        tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}.png")
-        fig.savefig(tmp, dpi=dpi)
-        os.replace(tmp, target)
+        with atomic_path(folder / path.name, suffix=".png") as tmp:
+            fig.savefig(tmp, dpi=dpi)
 
 
 def home_posture() -> NDArray[np.float64]:
@@ -2031,10 +2026,7 @@ def write_doc(results: Mapping[str, Mapping[str, Any]], opts: RunOptions) -> Pat
         if NOTES.get(name):
             lines += [NOTES[name], ""]
         lines += [f"![{name}](img/reproduction/{name}.png)", ""]
-    opts.doc.parent.mkdir(parents=True, exist_ok=True)
-    tmp = opts.doc.with_name(f".{opts.doc.name}.tmp-{os.getpid()}")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, opts.doc)
+    write_text(opts.doc, "\n".join(lines) + "\n")
     return opts.doc
 
 

@@ -51,6 +51,7 @@ from typing import Any, Literal
 import numpy as np
 
 from prehension.errors import InvalidInputError, PrehensionError
+from prehension.fileio import write_text
 
 #: A task function: ``fn(task, seed) -> result``.
 TaskFunction = Callable[[dict[str, Any], int], Mapping[str, Any]]
@@ -285,14 +286,8 @@ def _read_lines(path: Path) -> tuple[list[dict[str, Any]], bool]:
 
 
 def _rewrite(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Replace the results file by ``rows`` (through a temporary file and ``os.replace``)."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        for row in rows:
-            f.write(_dumps(row) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    """Replace the results file by ``rows``, atomically (:mod:`prehension.fileio`)."""
+    write_text(path, "".join(_dumps(row) + "\n" for row in rows))
 
 
 def load_results(
