@@ -60,6 +60,10 @@ class CollisionChecker:
         self.margin = float(margin)
         m = _copy_model(scene.model)
         m.geom_margin[:] = self.margin
+        # Nothing the checks ask about involves the table (the arm lies above it; the object
+        # rests on it), so it leaves the checker's model: half the cost of mj_collision.
+        table = m.geom("table").id
+        m.geom_contype[table] = m.geom_conaffinity[table] = 0
         self.model = m
         self.data = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, self.data, 0)
@@ -85,6 +89,7 @@ class CollisionChecker:
         others = hand & ~distal
         self.extra[np.ix_(others, obj)] = grip_clearance
         self.extra[np.ix_(obj, others)] = grip_clearance
+        self._extra_flat = self.extra.ravel()
         self.calls = 0
         self._object_moved = False
 
@@ -95,10 +100,11 @@ class CollisionChecker:
         self.calls += 1
         if d.ncon == 0:
             return np.zeros(0), np.zeros((0, 2), dtype=np.int32)
-        geom = d.contact.geom
-        keep = pairs[geom[:, 0], geom[:, 1]]
-        g = geom[keep]
-        return d.contact.dist[keep] - self.extra[g[:, 0], g[:, 1]], g
+        contact = d.contact
+        geom = contact.geom
+        flat = geom[:, 0] * self.model.ngeom + geom[:, 1]
+        keep = pairs.ravel()[flat]
+        return contact.dist[keep] - self._extra_flat[flat[keep]], geom[keep]
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` and the object at its place on the table."""
