@@ -56,19 +56,6 @@ class Constraint(ABC):
         return np.asarray(values <= 0.0)
 
 
-@dataclass
-class Evaluation:
-    """Level values of the candidates of one selection.
-
-    Attributes:
-        values: shape (n, levels); ``nan`` where a lazy level was not needed.
-        tiebreak: the random tie-breaking key of each candidate, shape (n,).
-    """
-
-    values: NDArray[np.float64]
-    tiebreak: NDArray[np.float64]
-
-
 @dataclass(frozen=True)
 class Choice:
     """The best candidate of a selection.
@@ -196,7 +183,7 @@ def _lex_less(cols: list[NDArray[np.float64]], bound: tuple[float, ...]) -> NDAr
 
 
 class Requirement(Constraint):
-    """Convenience base for requirements: ``violation(values) = max(0, raw - tolerance)``."""
+    """Convenience base for requirement levels: values >= 0, 0 when met within tolerance."""
 
     kind: Kind = "requirement"
 
@@ -205,8 +192,3 @@ class Cost(Constraint):
     """Convenience base for cost levels."""
 
     kind: Kind = "cost"
-
-
-def as_key(values: NDArray[np.float64], tie: float) -> tuple[float, ...]:
-    """A lexicographic key from level values and a tie-break."""
-    return (*np.asarray(values, dtype=float).tolist(), float(tie))

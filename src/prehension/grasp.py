@@ -17,7 +17,7 @@ from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
 from prehension.costs import displacement_deg, travel_cost
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm
-from prehension.movement import Trajectory, main_fraction, via_offset
+from prehension.movement import main_fraction, via_offset
 
 
 class HandClear(Requirement):
@@ -327,11 +327,6 @@ def _coarse_to_fine(n: int) -> np.ndarray:
                 seen.append(i)
         stride //= 2
     return np.array(seen, dtype=np.int64)
-
-
-def trajectory_moments(trajectory: Trajectory, count: int) -> NDArray[np.float64]:
-    """``count`` evenly spaced moments after the start of a trajectory, shape (count, 9)."""
-    return trajectory.moments(count)
 
 
 __all__ = [
