@@ -49,6 +49,12 @@ class Constraint(ABC):
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         """Values for postures of shape (n, 9); returns shape (n,)."""
 
+    def prepare(self, postures: NDArray[np.float64]) -> None:
+        """Called once by :meth:`Hierarchy.select` with all its candidates, shape (n, 9),
+        before any lazy :meth:`evaluate`: an expensive level may compute its cheap parts
+        here in one batch.  The default does nothing."""
+        return None
+
     def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each value meets the constraint (costs are always met)."""
         if self.kind == "cost":
@@ -137,6 +143,8 @@ class Hierarchy:
         for i, c in enumerate(self.constraints):
             if not c.expensive:
                 values[:, i] = np.asarray(c.evaluate(p), dtype=np.float64).reshape(n)
+        for i in lazy:
+            self.constraints[i].prepare(p)
         tie = rng.random(n)
         optimistic = np.where(np.isnan(values), 0.0, values)
         cols = [optimistic[:, i] for i in range(levels)] + [tie]

@@ -48,14 +48,28 @@ class HandClear(Requirement):
         self.axis = object_axis
         self.clearance = clearance
 
-    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        out = np.empty(len(postures))
+    def _placements(
+        self, postures: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Where the object goes for each posture: the pads' midpoint (n, 2) and a yaw (n,)."""
         pts = self.arm.planar(postures)
         mid = 0.5 * (pts.index_pad + pts.thumb_pad)
         line = pts.thumb_pad - pts.index_pad
-        yaw = np.arctan2(line[:, 1], line[:, 0]) - self.axis
+        return mid, np.arctan2(line[:, 1], line[:, 0]) - self.axis
+
+    def prepare(self, postures: NDArray[np.float64]) -> None:
+        mid, yaw = self._placements(postures)
+        self._placed = {q.tobytes(): (mid[i], float(yaw[i])) for i, q in enumerate(postures)}
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.empty(len(postures))
+        placed = getattr(self, "_placed", {})
         for i, q in enumerate(postures):
-            dist = self.checker.hand_min_distance(q, mid[i], float(yaw[i]))
+            found = placed.get(q.tobytes())
+            if found is None:
+                mid, yaw = self._placements(q[None, :])
+                found = (mid[0], float(yaw[0]))
+            dist = self.checker.hand_min_distance(q, found[0], found[1])
             out[i] = max(0.0, self.clearance - dist)
         return out
 

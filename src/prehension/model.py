@@ -7,6 +7,7 @@ joints in ``qpos`` by the body tree instead; :attr:`Arm.qpos_adr` maps between t
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -95,6 +96,11 @@ HOME_POSTURE_DEG: tuple[float, ...] = (
 )
 
 
+@functools.lru_cache(maxsize=4)
+def _load_arm(name: str) -> Arm:
+    return Arm(mujoco.MjModel.from_xml_path(str(model_path(name))))
+
+
 class PlanarPoints:
     """Points of the planar chain for a batch of postures (article equation 2).
 
@@ -142,8 +148,11 @@ class Arm:
 
     @classmethod
     def load(cls, name: str = "scene.xml") -> Arm:
-        """Load a model file from ``models/`` (``arm.xml`` or ``scene.xml``)."""
-        return cls(mujoco.MjModel.from_xml_path(str(model_path(name))))
+        """The arm of a model file in ``models/`` (``arm.xml`` or ``scene.xml``).
+
+        Compiled once per name and shared: an :class:`Arm` only reads its model.
+        """
+        return _load_arm(name)
 
     @cached_property
     def joint_ids(self) -> NDArray[np.int64]:
