@@ -9,9 +9,12 @@ across trials.  Each :meth:`Planner.plan` call runs
    hand's shape fixed; optionally a sub-grain refinement (see :class:`PlannerParams`);
 3. the via posture (constraint 7): if the straight joint-space movement is clear at g
    moments the via is the start; otherwise diffusion around the most promising via posture
-   for the cheapest back-and-forth that makes the compound movement clear.
+   for the cheapest back-and-forth that makes the compound movement clear, and, if none
+   does, the same for up to ``goal_retries`` other exact grasps of the arm.
 
-The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
+The extensions beyond the article (sub-grain refinement, the via candidates, via rounds,
+goal re-choice) are parameters of :class:`PlannerParams`, each listed in ``docs/model.md``
+with the setting that gives the article's behaviour.  The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
 ``feasible=False``, its best attempt and the first constraint it could not meet.
 """
 
