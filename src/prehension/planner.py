@@ -14,7 +14,9 @@ across trials.  Each :meth:`Planner.plan` call runs
 
 The extensions beyond the article (sub-grain refinement, the via candidates, via rounds,
 goal re-choice) are parameters of :class:`PlannerParams`, each listed in ``docs/model.md``
-with the setting that gives the article's behaviour.  The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
+with the setting that gives the article's behaviour.
+
+The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
 ``feasible=False``, its best attempt and the first constraint it could not meet.
 """
 
