@@ -49,11 +49,14 @@ class Constraint(ABC):
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         """Values for postures of shape (n, 9); returns shape (n,)."""
 
-    def prepare(self, postures: NDArray[np.float64]) -> None:
-        """Called once by :meth:`Hierarchy.select` with all its candidates, shape (n, 9),
-        before any lazy :meth:`evaluate`: an expensive level may compute its cheap parts
-        here in one batch.  The default does nothing."""
-        return None
+    def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
+        """The value of one candidate, ``postures[index]``, for lazy evaluation.
+
+        :meth:`Hierarchy.select` calls this with its whole candidate array, shape (n, 9), so
+        an expensive level may compute its cheap parts for all candidates at once and reuse
+        them; the default evaluates the one row.
+        """
+        return float(self.evaluate(postures[index : index + 1])[0])
 
     def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each value meets the constraint (costs are always met)."""
@@ -143,8 +146,6 @@ class Hierarchy:
         for i, c in enumerate(self.constraints):
             if not c.expensive:
                 values[:, i] = np.asarray(c.evaluate(p), dtype=np.float64).reshape(n)
-        for i in lazy:
-            self.constraints[i].prepare(p)
         tie = rng.random(n)
         optimistic = np.where(np.isnan(values), 0.0, values)
         cols = [optimistic[:, i] for i in range(levels)] + [tie]
@@ -173,7 +174,7 @@ class Hierarchy:
                 full = values[j]
                 return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
             i = pending[0]
-            values[j, i] = float(self.constraints[i].evaluate(p[j : j + 1])[0])
+            values[j, i] = self.constraints[i].evaluate_at(p, j)
             self.expensive_calls += 1
             optimistic[j, i] = values[j, i]
             heapq.heappush(waiting, ((*optimistic[j].tolist(), float(tie[j])), j))

@@ -57,21 +57,20 @@ class HandClear(Requirement):
         line = pts.thumb_pad - pts.index_pad
         return mid, np.arctan2(line[:, 1], line[:, 0]) - self.axis
 
-    def prepare(self, postures: NDArray[np.float64]) -> None:
-        mid, yaw = self._placements(postures)
-        self._placed = {q.tobytes(): (mid[i], float(yaw[i])) for i, q in enumerate(postures)}
+    def _distance(self, q: NDArray[np.float64], mid: NDArray[np.float64], yaw: float) -> float:
+        return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
+
+    def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
+        # The placements of a selection's candidates are computed once, in one batch.
+        if getattr(self, "_batch", None) is not postures:
+            self._batch = postures
+            self._batch_placements = self._placements(postures)
+        mid, yaw = self._batch_placements
+        return self._distance(postures[index], mid[index], float(yaw[index]))
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        out = np.empty(len(postures))
-        placed = getattr(self, "_placed", {})
-        for i, q in enumerate(postures):
-            found = placed.get(q.tobytes())
-            if found is None:
-                mid, yaw = self._placements(q[None, :])
-                found = (mid[0], float(yaw[0]))
-            dist = self.checker.hand_min_distance(q, found[0], found[1])
-            out[i] = max(0.0, self.clearance - dist)
-        return out
+        mid, yaw = self._placements(postures)
+        return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
 
 
 class ApertureMatch(Requirement):
