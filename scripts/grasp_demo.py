@@ -32,6 +32,7 @@ from prehension.scene import (  # noqa: E402
     Cylinder,
     compose,
 )
+from prehension.validation import in_range  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -125,8 +126,7 @@ def main(argv: list[str] | None = None) -> int:
             instructed_time=None if args.instructed_time == 0 else args.instructed_time,
             expense=expense,
         )
-        if not (np.isfinite(args.duration) and 0.05 <= args.duration <= 60.0):
-            raise PrehensionError(f"--duration: must be in [0.05, 60] s, got {args.duration}")
+        in_range("--duration", args.duration, 0.05, 60.0, unit="s")
         obstacles = tuple(Cylinder(pos=(x, y), diameter=2 * r) for x, y, r in args.obstacle)
         scene = compose(
             Cylinder(pos=tuple(args.object_pos), diameter=args.object_diameter), obstacles

@@ -9,6 +9,7 @@ the selection of which contact pairs count.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -58,7 +59,7 @@ class CollisionChecker:
     ) -> None:
         self.scene = scene
         self.margin = float(margin)
-        m = _copy_model(scene.model)
+        m = copy.deepcopy(scene.model)
         m.geom_margin[:] = self.margin
         # Nothing the checks ask about involves the table (the arm lies above it; the object
         # rests on it), so it leaves the checker's model: half the cost of mj_collision.
@@ -168,12 +169,6 @@ class CollisionChecker:
             if self.min_distance(postures[i]) < clearance[i]:
                 return False, int(i)
         return True, -1
-
-
-def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
-    return copy.deepcopy(model)
 
 
 def recheck(checker: CollisionChecker, trajectory: Trajectory, samples: int) -> Clearance:
