@@ -122,7 +122,7 @@ def test_mel_search_moves_toward_the_target_without_collisions(task) -> None:
     assert float(grasp_error(arm, plan.goal, c, w)) < 0.5 * float(
         grasp_error(arm, scene.start, c, w)
     )
-    assert CollisionChecker(scene).min_distance(plan.goal) >= 0.0
+    assert CollisionChecker(scene).clearance(plan.goal) >= 0.0
     assert plan.diagnostics["rounds"] <= 300
 
 

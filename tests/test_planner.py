@@ -117,6 +117,16 @@ def test_memory_round_trip_and_bad_files(tmp_path) -> None:
     with pytest.raises(MemoryFileError, match="not found"):
         PostureMemory.load(tmp_path / "missing.json")
     assert not list(tmp_path.glob(".memory.json.*"))
+    bad = arm.home.copy()
+    bad[4] = np.nan
+    with pytest.raises(InvalidInputError, match=r"postures\[1, 4\].*finite"):
+        PostureMemory(5, [arm.home, bad])
+    with pytest.raises(InvalidInputError, match="postures.*rows of 9"):
+        PostureMemory(5, [arm.home[:8]])
+    # The array view follows additions.
+    first = mem.array()
+    mem.add(arm.lower)
+    assert np.array_equal(mem.array()[-1], arm.lower) and not np.array_equal(first, mem.array())
 
 
 def test_hand_built_constraints() -> None:
@@ -141,6 +151,29 @@ def test_params_validation() -> None:
         PlannerParams(grain=0.1, deadline=15)
     with pytest.raises(InvalidInputError, match="shoulder"):
         PlannerParams(expense=(-1,) + (1,) * 8)
+    with pytest.raises(InvalidInputError, match=r"via_grain.*\(0, 0.5\]"):
+        PlannerParams(via_grain=0.0)
+    with pytest.raises(InvalidInputError, match=r"hand_rounds.*\[1, 1000\]"):
+        PlannerParams(hand_rounds=0)
+
+
+def test_via_lattice_is_the_coarser_of_the_two_grains() -> None:
+    assert PlannerParams().via_lattice == 0.03
+    assert PlannerParams(grain=0.05).via_lattice == 0.05
+    assert PlannerParams(via_grain=None).via_lattice == 0.01
+    assert PlannerParams(grain=0.1, deadline=10, via_grain=None).via_lattice == 0.1
+
+
+@pytest.mark.parametrize(
+    ("pos", "diameter", "seed"),
+    [((-0.056, 0.431), 0.096, 2), ((0.1, 0.45), 0.098, 0), ((-0.12, 0.4), 0.094, 1)],
+)
+def test_wide_objects_get_a_hand(pos: tuple[float, float], diameter: float, seed: int) -> None:
+    """Objects near the hand's widest precision grip: the hand's rounds find the fingers."""
+    scene = compose(Cylinder(pos=pos, diameter=diameter))
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(scene)
+    assert plan.feasible, plan.reason
+    assert 0.001 - 1e-9 <= float(scene.arm.aperture(plan.goal)) - diameter <= 0.004 + 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -223,6 +256,10 @@ def test_intermediate_obstacle_needs_and_gets_a_detour() -> None:
     assert not np.array_equal(plan.via, plan.start)
     dense = planner.recheck(scene, plan)
     assert dense.deepest_penetration <= 0.0005 and dense.min_distance > -0.0005
+    # The compound movement stays within every joint's range (Table 1).
+    arm = scene.arm
+    moments = plan.trajectory.moments(1000)
+    assert np.all(moments >= arm.lower - 1e-9) and np.all(moments <= arm.upper + 1e-9)
 
 
 def test_free_movement_keeps_the_start_as_via() -> None:

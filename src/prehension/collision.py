@@ -3,8 +3,14 @@
 Every check sets a posture in a scratch ``MjData``, runs ``mj_kinematics`` and
 ``mj_collision`` and reads the contacts' signed distances.  The checker works on a copy of the
 scene's model whose geoms carry a margin, so that MuJoCo also reports pairs that are close but
-not yet touching (positive distances up to the margin).  No geometry is computed here: only
-the selection of which contact pairs count.
+not yet touching (positive distances up to the margin), and whose collision bits let only pairs
+with a part of the body in them through (the object and the obstacles never meet each other,
+the table is left out).  No geometry is computed here: only the selection of which contact
+pairs count.
+
+Two kinds of distance: :meth:`CollisionChecker.clearance` is the plain geometric one (movements
+are judged by it), :meth:`CollisionChecker.min_distance` adds the precision grip's clearance
+for the hand's non-distal parts at the object (goal postures are judged by it).
 """
 
 from __future__ import annotations
@@ -16,9 +22,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.model import HAND_BODIES, PAD_BODIES
+from prehension.model import HAND_BODIES, INDEX_PAD_SITE, PAD_BODIES, THUMB_PAD_SITE
 from prehension.movement import Trajectory
 from prehension.scene import Scene
+
+#: Sites that, with the arm's body origins (its joints), make up the chain's moving points.
+_CHAIN_SITES = ("index_tip", "thumb_tip", INDEX_PAD_SITE, THUMB_PAD_SITE)
 
 #: Margin on every geom of the checker's model [m]: pairs closer than this are reported.
 DEFAULT_MARGIN = 0.012
@@ -52,10 +61,18 @@ class CollisionChecker:
         margin: geom margin of the checker's model copy [m].
         grip_clearance: extra distance that every part of the hand but the distal
             phalanges keeps from the object to grasp [m] (a precision grip), < ``margin``.
+        capsules: represent each upright cylinder (object or obstacle) that spans the arm's
+            plane by an upright capsule of the same radius centred on that plane
+            (:func:`_cylinders_as_capsules`): the same distances to the planar arm, from
+            MuJoCo's analytic capsule test instead of its general convex solver.
     """
 
     def __init__(
-        self, scene: Scene, margin: float = DEFAULT_MARGIN, grip_clearance: float = 0.008
+        self,
+        scene: Scene,
+        margin: float = DEFAULT_MARGIN,
+        grip_clearance: float = 0.008,
+        capsules: bool = True,
     ) -> None:
         self.scene = scene
         self.margin = float(margin)
@@ -65,15 +82,23 @@ class CollisionChecker:
         # rests on it), so it leaves the checker's model: half the cost of mj_collision.
         table = m.geom("table").id
         m.geom_contype[table] = m.geom_conaffinity[table] = 0
-        self.model = m
-        self.data = mujoco.MjData(m)
-        mujoco.mj_resetDataKeyframe(m, self.data, 0)
-        self.qpos_adr = scene.arm.qpos_adr
-        self.obj_adr = scene.object_qpos_adr
-        self.home_object = self.data.qpos[self.obj_adr : self.obj_adr + 7].copy()
         ng = m.ngeom
         arm = np.zeros(ng, dtype=bool)
         arm[list(scene.arm_geoms)] = True
+        self.data = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, self.data, 0)
+        if capsules:
+            _cylinders_as_capsules(m, self.data, np.flatnonzero(~arm), scene.arm.plane_z)
+        # Collision bits: the body's geoms (bit 0 both ways) meet each other and everything
+        # else; the object and the obstacles (contype bit 0, no affinity) meet only the body.
+        solid = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        m.geom_contype[arm] = m.geom_conaffinity[arm] = 1
+        m.geom_contype[solid & ~arm] = 1
+        m.geom_conaffinity[solid & ~arm] = 0
+        self.model = m
+        self.qpos_adr = scene.arm.qpos_adr
+        self.obj_adr = scene.object_qpos_adr
+        self.home_object = self.data.qpos[self.obj_adr : self.obj_adr + 7].copy()
         hand_ids = {m.body(b).id for b in HAND_BODIES}
         hand = arm & np.isin(m.geom_bodyid, list(hand_ids))
         obj = np.zeros(ng, dtype=bool)
@@ -91,6 +116,11 @@ class CollisionChecker:
         self.extra[np.ix_(others, obj)] = grip_clearance
         self.extra[np.ix_(obj, others)] = grip_clearance
         self._extra_flat = self.extra.ravel()
+        arm_bodies = np.unique(m.geom_bodyid[arm])
+        self._arm_bodies = arm_bodies
+        # The chain's points beyond its joints: the tips and the pads (not the grasp site,
+        # a tool point in front of the palm).
+        self._arm_sites = np.array([m.site(n).id for n in _CHAIN_SITES])
         self.calls = 0
         self._object_moved = False
 
@@ -115,15 +145,50 @@ class CollisionChecker:
             self._object_moved = False
 
     def min_distance(self, posture: NDArray[np.float64]) -> float:
-        """Smallest signed distance of the body to anything at ``posture`` [m] (<= margin)."""
+        """Smallest distance of the body to anything at ``posture`` [m] (<= margin), with the
+        grip clearance taken off the distances of the hand's non-distal parts to the object."""
         self.set_posture(posture)
         dist, _ = self._distances(self.full_pairs)
         return float(dist.min()) if dist.size else self.margin
 
+    def clearance(self, posture: NDArray[np.float64]) -> float:
+        """Smallest signed geometric distance of the body to anything, itself included, at
+        ``posture`` [m] (<= margin; negative: penetration).
+
+        The fast path of the movement checks: the model's collision bits already drop the
+        pairs that do not count, so the value is the smallest contact distance.
+        """
+        d = self.data
+        d.qpos[self.qpos_adr] = posture
+        if self._object_moved:
+            d.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
+            self._object_moved = False
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        self.calls += 1
+        return float(d.contact.dist.min()) if d.ncon else self.margin
+
+    def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+        """Largest distance [m] that any joint, tip or pad of the arm moves between postures
+        ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query)."""
+        m, d = self.model, self.data
+        d.qpos[self.qpos_adr] = a
+        mujoco.mj_kinematics(m, d)
+        pa = np.concatenate((d.xpos[self._arm_bodies], d.site_xpos[self._arm_sites]))
+        d.qpos[self.qpos_adr] = b
+        mujoco.mj_kinematics(m, d)
+        pb = np.concatenate((d.xpos[self._arm_bodies], d.site_xpos[self._arm_sites]))
+        return float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
+
     def closest(self, posture: NDArray[np.float64]) -> tuple[float, tuple[str, str]]:
-        """Smallest distance and the names of the geoms that meet there."""
+        """Smallest geometric distance (as :meth:`clearance`) and the names of the two geoms
+        that meet there."""
         self.set_posture(posture)
-        dist, geom = self._distances(self.full_pairs)
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+        self.calls += 1
+        contact = self.data.contact
+        dist, geom = contact.dist, contact.geom
         if not dist.size:
             return self.margin, ("", "")
         i = int(np.argmin(dist))
@@ -154,7 +219,7 @@ class CollisionChecker:
         clearance: NDArray[np.float64],
         order: NDArray[np.int64] | None = None,
     ) -> tuple[bool, int]:
-        """Whether every posture keeps its required clearance.
+        """Whether every posture keeps its required (geometric) clearance.
 
         Args:
             postures: moments of a movement [rad], shape (g, 9).
@@ -166,9 +231,46 @@ class CollisionChecker:
         """
         idx = range(len(postures)) if order is None else order
         for i in idx:
-            if self.min_distance(postures[i]) < clearance[i]:
+            if self.clearance(postures[i]) < clearance[i]:
                 return False, int(i)
         return True, -1
+
+
+def _cylinders_as_capsules(
+    m: mujoco.MjModel,
+    d: mujoco.MjData,
+    geoms: NDArray[np.int64],
+    plane_z: float,
+    tol: float = 1e-9,
+) -> None:
+    """Turn upright cylinders that span the arm's plane into upright capsules, in place.
+
+    Every collision geom of the arm is a capsule whose axis lies in the plane ``z = plane_z``,
+    so its closest points to an upright cylinder lie in that plane, where the cylinder's
+    cross-section is its circle.  A capsule of the same radius centred on the plane has the
+    same cross-section there, hence the same signed distances to the arm; MuJoCo tests
+    capsule pairs analytically, about twice as fast as the general convex solver that a
+    cylinder needs.  Cylinders that are tilted or do not reach across the plane are kept.
+    ``d`` holds the scene's rest state (its kinematics are recomputed here).
+    """
+    mujoco.mj_kinematics(m, d)
+    for g in geoms.tolist():
+        if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_CYLINDER:
+            continue
+        axis = d.geom_xmat[g].reshape(3, 3)[:, 2]
+        centre_z = float(d.geom_xpos[g][2])
+        radius, half = float(m.geom_size[g][0]), float(m.geom_size[g][1])
+        if abs(abs(float(axis[2])) - 1.0) > tol or not (
+            centre_z - half < plane_z < centre_z + half
+        ):
+            continue
+        body_rot = d.xmat[m.geom_bodyid[g]].reshape(3, 3)
+        m.geom_pos[g] += body_rot.T @ np.array([0.0, 0.0, plane_z - centre_z])
+        straight = min(half, 0.5 * radius)
+        m.geom_type[g] = mujoco.mjtGeom.mjGEOM_CAPSULE
+        m.geom_size[g][1] = straight
+        m.geom_rbound[g] = radius + straight
+        m.geom_aabb[g] = (0.0, 0.0, 0.0, radius, radius, radius + straight)
 
 
 def recheck(checker: CollisionChecker, trajectory: Trajectory, samples: int) -> Clearance:

@@ -52,10 +52,10 @@ class HandClear(Requirement):
         self, postures: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Where the object goes for each posture: the pads' midpoint (n, 2) and a yaw (n,)."""
-        pts = self.arm.planar(postures)
-        mid = 0.5 * (pts.index_pad + pts.thumb_pad)
-        line = pts.thumb_pad - pts.index_pad
-        return mid, np.arctan2(line[:, 1], line[:, 0]) - self.axis
+        index, thumb = self.arm.pads(postures)
+        mid = 0.5 * (index + thumb)
+        line = thumb - index
+        return np.stack((mid.real, mid.imag), axis=-1), np.angle(line) - self.axis
 
     def _distance(self, q: NDArray[np.float64], mid: NDArray[np.float64], yaw: float) -> float:
         return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
@@ -159,7 +159,8 @@ class GraspOnTarget(Requirement):
         self.arm, self.centre, self.tolerance = arm, np.asarray(centre), tolerance
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        err = np.linalg.norm(self.arm.grasp_point(postures) - self.centre, axis=-1)
+        index, thumb = self.arm.pads(postures)
+        err = np.abs(0.5 * (index + thumb) - complex(self.centre[0], self.centre[1]))
         return np.maximum(0.0, err - self.tolerance)
 
 
@@ -201,15 +202,23 @@ class MovementClear(Requirement):
     A candidate via posture is judged by the movement start -> goal plus start -> via ->
     start (eq. 16).  At each moment the body must keep a clearance of half the largest
     displacement of any joint or tip since the previous moment (so that the movement between
-    moments cannot sweep into anything), never less than 0.  The moment that failed last is
-    checked first next time.
+    moments cannot sweep into anything), never less than 0.  A moment that is clear but
+    closer than that has its interval examined more finely: the interval is clear when the
+    clearances at its two ends add up to the motion between them (no point of the body can
+    then reach anything in between), otherwise it is halved at the compound movement's own
+    midpoint posture, up to ``refine_depth`` times.  The moment that failed last is checked
+    first next time.  Every moment must also lie within the joint ranges: the compound
+    movement is not a convex combination of start, goal and via (eq. 16), so it can leave a
+    range that all three respect.
 
     Args:
         checker: MuJoCo queries for the scene.
         arm: the arm's kinematics.
         start, goal: postures [rad], shape (9,).
         moments: g, the number of moments checked.
-        max_clearance: cap on the required clearance [m].
+        max_clearance: cap on the required clearance at a moment [m].
+        refine_depth: how many times a tight interval may be halved (0: the moment rule
+            alone).
     """
 
     name = "movement clear"
@@ -223,8 +232,11 @@ class MovementClear(Requirement):
         goal: NDArray[np.float64],
         moments: int,
         max_clearance: float = 0.005,
+        refine_depth: int = 3,
     ) -> None:
         self.checker, self.arm = checker, arm
+        self.refine_depth = int(refine_depth)
+        self.lower, self.upper = arm.lower, arm.upper
         self.start, self.goal = np.asarray(start), np.asarray(goal)
         self.u = np.arange(1, moments + 1) / moments
         self.main = main_fraction(self.u)[0]
@@ -232,17 +244,16 @@ class MovementClear(Requirement):
         self.max_clearance = max_clearance
         self.span = self.goal - self.start
         self.reach = arm.distal_reach
+        self._main_part = self.start + self.span * self.main[:, None]  # (g, 9)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
+        self._orders: dict[int, list[int]] = {}
         self.moments_checked = 0
+        self._start_clearance = max(0.0, checker.clearance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
         """The g moments of the compound movement through ``via``, shape (g, 9)."""
-        return np.asarray(
-            self.start
-            + (self.goal - self.start) * self.main[:, None]
-            + (via - self.start) * self.via[:, None]
-        )
+        return np.asarray(self._main_part + (via - self.start) * self.via[:, None])
 
     def moment(self, via: NDArray[np.float64], i: int) -> NDArray[np.float64]:
         """Posture at moment ``i`` (0 .. g-1; -1 is the start) of the movement through ``via``."""
@@ -258,17 +269,60 @@ class MovementClear(Requirement):
         """
         return min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance)
 
-    def exact_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
-        """Required clearance [m] from the chain's actual motion between two moments.
+    def motion(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        """How far any point of the body moves between two postures [m], about.
 
-        Half the largest displacement of any joint, tip or pad, plus the thickest capsule's
-        radius times the largest segment rotation.
+        The largest displacement of any joint, tip or pad (MuJoCo's kinematics), plus the
+        thickest capsule's radius times the largest segment rotation.
         """
-        pts = self.arm.planar(np.vstack((prev[None, :], q[None, :])))
-        chain = np.concatenate((pts.joints, pts.index_pad[:, None], pts.thumb_pad[:, None]), axis=1)
-        move = float(np.linalg.norm(chain[1] - chain[0], axis=-1).max())
+        move = self.checker.displacement(prev, q)
         turn = float(np.abs(np.cumsum(q - prev)).max())
-        return min(0.5 * (move + 0.04 * turn), self.max_clearance)
+        return move + 0.04 * turn
+
+    def exact_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        """Required clearance [m] from the chain's actual motion between two moments: half of
+        :meth:`motion`, capped."""
+        return min(0.5 * self.motion(prev, q), self.max_clearance)
+
+    def at(self, via: NDArray[np.float64], u: float) -> NDArray[np.float64]:
+        """Posture of the compound movement through ``via`` at normalised time ``u``."""
+        m, b = float(main_fraction(u)[0]), float(via_offset(u)[0])
+        return np.asarray(self.start + self.span * m + (via - self.start) * b)
+
+    def interval_shortfall(
+        self,
+        via: NDArray[np.float64],
+        ua: float,
+        qa: NDArray[np.float64],
+        da: float,
+        ub: float,
+        qb: NDArray[np.float64],
+        db: float,
+        depth: int,
+    ) -> float:
+        """By how much [m] the interval from ``ua`` to ``ub`` fails to be provably clear
+        (<= 0: clear), given the clearances ``da``, ``db`` at its ends; halved ``depth`` times
+        at most."""
+        short = self.motion(qa, qb) - (da + db)
+        if short <= 0.0 or depth <= 0:
+            return short
+        um = 0.5 * (ua + ub)
+        qm = self.at(via, um)
+        dm = self.checker.clearance(qm)
+        if dm < 0.0:
+            return -dm
+        left = self.interval_shortfall(via, ua, qa, da, um, qm, dm, depth - 1)
+        if left > 0.0:
+            return left
+        return self.interval_shortfall(via, um, qm, dm, ub, qb, db, depth - 1)
+
+    def _order(self) -> list[int]:
+        order = self._orders.get(self.killer)
+        if order is None:
+            rest = self.order[self.order != self.killer]
+            order = [self.killer, *rest.tolist()]
+            self._orders[self.killer] = order
+        return order
 
     def violation(self, via: NDArray[np.float64]) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
@@ -278,22 +332,47 @@ class MovementClear(Requirement):
         any failure counts) is the value.  Ranking failing vias by it makes the search prefer
         movements that collide less.  A moment is first held to a cheap, conservative bound on
         the motion since the previous moment (:meth:`bound_clearance`), and only when it fails
-        that to the chain's actual motion (:meth:`exact_clearance`).
+        that to the chain's actual motion (:meth:`exact_clearance`), and only when it fails
+        that is its interval examined finely (:meth:`interval_shortfall`).  Distances are
+        geometric (:meth:`~prehension.collision.CollisionChecker.clearance`).
         """
-        order = np.concatenate(([self.killer], self.order[self.order != self.killer]))
-        for n, i in enumerate(order.tolist(), start=1):
-            q = self.moment(via, i)
-            dist = self.checker.min_distance(q)
+        offset = via - self.start
+        main, bump, reach = self._main_part, self.via, self.reach
+        path = main + offset * bump[:, None]  # (g, 9)
+        outside = np.maximum(path - self.upper, self.lower - path).max(axis=0)
+        if outside.max() > 1e-9:
+            # Out of range: the body would be carried that far past a limit [m].
+            self.moments_checked += 1
+            return float(0.001 + np.maximum(outside, 0.0) @ reach)
+        clearance = self.checker.clearance
+        order = self._order()
+        for n, i in enumerate(order, start=1):
+            q = path[i]
+            dist = clearance(q)
             if dist >= 0.0:
-                prev = self.moment(via, i - 1)
-                if dist >= self.bound_clearance(prev, q):
+                prev = path[i - 1] if i else self.start
+                if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
                     continue
                 need = self.exact_clearance(prev, q)
                 if dist >= need:
                     continue
+                if self.refine_depth:
+                    short = self.interval_shortfall(
+                        via,
+                        float(self.u[i - 1]) if i else 0.0,
+                        prev,
+                        clearance(prev) if i else self._start_clearance,
+                        float(self.u[i]),
+                        q,
+                        dist,
+                        self.refine_depth,
+                    )
+                    if short <= 0.0:
+                        continue
+                    need = dist + short
             else:
                 need = 0.0
-            self.killer = int(i)
+            self.killer = i
             self.moments_checked += n
             return float(need - dist + 0.001)
         self.moments_checked += len(order)
@@ -436,12 +515,12 @@ def repelled_via(
             break
         i = clear.killer
         q = clear.moment(via, i)
-        dist = clear.checker.min_distance(q)
+        dist = clear.checker.clearance(q)
         grad = np.empty(len(q))
         for j in range(len(q)):
             dq = q.copy()
             dq[j] += eps
-            grad[j] = (clear.checker.min_distance(dq) - dist) / eps
+            grad[j] = (clear.checker.clearance(dq) - dist) / eps
         norm2 = float(grad @ grad)
         weight = float(clear.via[i])
         if norm2 < 1e-12 or weight < 1e-3:

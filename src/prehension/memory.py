@@ -30,8 +30,13 @@ class PostureMemory:
     def __init__(self, capacity: int = 200, postures: Iterable[NDArray[np.float64]] = ()) -> None:
         self.capacity = v.integer("memory", capacity, 1, 100_000)
         self._store: deque[NDArray[np.float64]] = deque(maxlen=self.capacity)
-        for p in postures:
-            self.add(p)
+        self._array: NDArray[np.float64] | None = None
+        batch = np.asarray(list(postures) if not isinstance(postures, np.ndarray) else postures)
+        if batch.size:
+            for p in v.matrix("postures", batch, len(JOINT_NAMES))[-self.capacity :]:
+                row = p.copy()
+                row.setflags(write=False)
+                self._store.append(row)
 
     @classmethod
     def seeded(
@@ -52,6 +57,7 @@ class PostureMemory:
         p = v.vector("posture", posture, len(JOINT_NAMES)).copy()
         p.setflags(write=False)
         self._store.append(p)
+        self._array = None
 
     def __len__(self) -> int:
         return len(self._store)
@@ -60,7 +66,10 @@ class PostureMemory:
         """Stored postures, oldest first, shape (k, 9)."""
         if not self._store:
             return np.zeros((0, len(JOINT_NAMES)))
-        return np.stack(list(self._store))
+        if self._array is None:
+            self._array = np.stack(list(self._store))
+            self._array.setflags(write=False)
+        return self._array
 
     def save(self, path: str | Path) -> Path:
         """Write the store to a JSON file atomically (temporary name, then rename)."""

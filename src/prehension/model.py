@@ -321,15 +321,56 @@ class Arm:
             hand_angle=a_hand,
         )
 
+    def pads(self, posture: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The two pad points as complex numbers x + iy [m], each of shape (...).
+
+        The same equation 2 as :meth:`planar`, along the two digit chains only (the searches
+        ask for the pads of thousands of candidates).
+        """
+        q = np.asarray(posture, dtype=np.float64)
+        o = self._complex_offsets
+        hand = q[..., 0] + q[..., 1] + q[..., 2]
+        angles = np.stack(
+            (
+                q[..., 0],
+                q[..., 0] + q[..., 1],
+                hand,
+                hand + q[..., 4],
+                hand + q[..., 4] + q[..., 5],
+                hand + q[..., 4] + q[..., 5] + q[..., 6],
+                hand + q[..., 3],
+                hand + q[..., 3] + q[..., 7],
+                hand + q[..., 3] + q[..., 7] + q[..., 8],
+            )
+        )
+        turn = np.exp(1j * angles)
+        wrist = complex(*self.shoulder_xy) + o["upper"] * turn[0] + o["fore"] * turn[1]
+        index = (
+            wrist
+            + o["palm"] * turn[2]
+            + o["i1"] * turn[3]
+            + o["i2"] * turn[4]
+            + o["ipad"] * turn[5]
+        )
+        thumb = (
+            wrist
+            + o["thumb0"] * turn[2]
+            + o["t1"] * turn[6]
+            + o["t2"] * turn[7]
+            + o["tpad"] * turn[8]
+        )
+        return index, thumb
+
     def aperture(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance between the two pad points [m] for postures of shape (..., 9)."""
-        pts = self.planar(posture)
-        return np.asarray(np.linalg.norm(pts.index_pad - pts.thumb_pad, axis=-1))
+        index, thumb = self.pads(posture)
+        return np.asarray(np.abs(index - thumb))
 
     def grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """Midpoint of the pads [m], shape (..., 2)."""
-        pts = self.planar(posture)
-        return np.asarray(0.5 * (pts.index_pad + pts.thumb_pad))
+        index, thumb = self.pads(posture)
+        mid = 0.5 * (index + thumb)
+        return np.stack((mid.real, mid.imag), axis=-1)
 
     @property
     def home(self) -> NDArray[np.float64]:

@@ -91,6 +91,14 @@ class PlannerParams:
         via_rounds: when no clear movement is found by the deadline, diffuse again around the
             least colliding via found, up to this many rounds in all (1: the article's single
             diffusion).
+        hand_rounds: when no acceptable hand is found by the deadline, diffuse again around
+            the best hand found, up to this many rounds in all (1: the article's single
+            diffusion).  Wide objects need the fingers far from any stored posture.
+        via_grain: lattice step of the via search as a fraction of each joint's range, in
+            (0, 0.5]; the via search uses the coarser of this and ``grain``
+            (:attr:`via_lattice`).  ``None`` uses ``grain`` alone (one lattice for goal and via,
+            as the article's "same basic machinery" reads).  Detours around an obstacle need
+            via offsets of 10-40 % of a joint's range, beyond 15 shells of 1 %.
     """
 
     grain: float = 0.01
@@ -100,7 +108,7 @@ class PlannerParams:
     expense: tuple[float, ...] = DEFAULT_EXPENSE
     seconds_per_unit: float = SECONDS_PER_UNIT
     shell_budget: int = 1024
-    via_shell_budget: int = 128
+    via_shell_budget: int = 64
     coupled: bool = False
     aperture_margin: tuple[float, float] = (0.001, 0.004)
     grasp_tolerance: float = 0.002
@@ -109,6 +117,8 @@ class PlannerParams:
     via_rounds: int = 6
     goal_retries: int = 4
     goal_clearance: float = 0.0005
+    via_grain: float | None = 0.03
+    hand_rounds: int = 4
 
     def __post_init__(self) -> None:
         v.in_range("grain", self.grain, 0.0, 0.5, low_open=True)
@@ -132,15 +142,23 @@ class PlannerParams:
             )
         v.in_range("grasp_tolerance", self.grasp_tolerance, 0.0, 0.05, unit="m", low_open=True)
         v.integer("via_rounds", self.via_rounds, 1, 1000)
+        v.integer("hand_rounds", self.hand_rounds, 1, 1000)
         v.integer("goal_retries", self.goal_retries, 0, 100)
         v.in_range("goal_clearance", self.goal_clearance, -0.005, 0.01, unit="m")
         if self.via_moments is not None:
             v.integer("via_moments", self.via_moments, 1, 100_000)
+        if self.via_grain is not None:
+            v.in_range("via_grain", self.via_grain, 0.0, 0.5, low_open=True)
 
     @property
     def g(self) -> int:
         """Number of subdivisions of each joint's range."""
         return max(1, int(round(1.0 / self.grain)))
+
+    @property
+    def via_lattice(self) -> float:
+        """The via search's lattice step as a fraction of each joint's range."""
+        return self.grain if self.via_grain is None else max(self.grain, self.via_grain)
 
 
 @dataclass(frozen=True)
@@ -266,6 +284,7 @@ class Planner:
         memory = self._ensure_memory(scene)
         stored = memory.array()
         step = p.grain * arm.span
+        via_step = p.via_lattice * arm.span
         g = p.g
         deadline_before, via_deadline_before = self.deadline, self.via_deadline
 
@@ -292,6 +311,29 @@ class Planner:
             p.coupled,
             retrieved=len(cands),
         )
+        rounds = 1
+        while not hand_out.choice.acceptable and rounds < p.hand_rounds:
+            # Diffuse again around the best hand found (see PlannerParams.hand_rounds); found
+            # after the first round counts as found at the deadline.
+            again = diffuse(
+                hand,
+                hand_out.choice,
+                FINGER_JOINTS,
+                step,
+                arm.lower,
+                arm.upper,
+                self.deadline,
+                self.rng,
+                p.shell_budget,
+                p.coupled,
+            )
+            hand_out = SearchOutcome(
+                again.choice,
+                self.deadline,
+                hand_out.evaluated + again.evaluated,
+                hand_out.deadline,
+            )
+            rounds += 1
         if p.refine and not hand_out.choice.acceptable:
             lo, hi = p.aperture_margin
             for excess in (lo + 1e-4, 0.5 * (lo + hi), hi - 1e-4):
@@ -354,14 +396,14 @@ class Planner:
         # 7: the via posture; if no movement to the goal is clear, re-choose the goal among
         # the arm's other exact grasps (see PlannerParams.goal_retries).
         if hand_ok and arm_ok:
-            found = self._search_via(checker, q0, goal, step)
+            found = self._search_via(checker, q0, goal, via_step)
         else:  # the goal already failed: keep the straight movement as the best attempt
             found = self._straight(checker, q0, goal)
         if not found.ok and hand_ok and arm_ok and p.goal_retries:
             for other in _arm_alternatives(
                 arm, goal, scene.target.centre, arm_cost, body_clear, p.goal_retries
             ):
-                retry = self._search_via(checker, q0, other, step)
+                retry = self._search_via(checker, q0, other, via_step)
                 if retry.ok:
                     found, goal = retry, other
                     goal_choice = Choice(
@@ -456,6 +498,7 @@ class Planner:
         k = np.asarray(p.expense)
         straight = self._straight(checker, q0, goal)
         clear, T = straight.clear, straight.time
+
         if straight.ok:
             return straight
         via_h = Hierarchy([clear, ViaCost(q0, k, T)])
@@ -530,7 +573,7 @@ def _first_failed(h: Hierarchy, values: NDArray[np.float64], part: str) -> str:
 def _min_distance(checker: CollisionChecker, postures: NDArray[np.float64]) -> float:
     if len(postures) == 0:
         return checker.margin
-    return float(min(checker.min_distance(q) for q in postures))
+    return float(min(checker.clearance(q) for q in postures))
 
 
 def _refine_hand(

@@ -95,3 +95,22 @@ def vector(
     for i, x in enumerate(v):
         in_range(f"{field}[{i}]", x, low, high, unit=unit, low_open=low_open)
     return v
+
+
+def matrix(
+    field: str, value: Sequence[Sequence[float]] | NDArray[np.float64], cols: int
+) -> NDArray[np.float64]:
+    """A finite float array of shape ``(n, cols)``; the message names the first bad element."""
+    try:
+        m = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, f"must be rows of {cols} numbers, got {value!r}") from None
+    if m.ndim == 1 and m.size == cols:
+        m = m[None, :]
+    if m.ndim != 2 or m.shape[1] != cols:
+        raise InvalidInputError(field, f"must be rows of {cols} numbers, got shape {m.shape}")
+    bad = np.argwhere(~np.isfinite(m))
+    if len(bad):
+        r, c = (int(x) for x in bad[0])
+        raise InvalidInputError(f"{field}[{r}, {c}]", f"must be finite, got {m[r, c]}")
+    return m

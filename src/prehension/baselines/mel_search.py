@@ -5,7 +5,7 @@ From the current posture, a handful of random joint displacements of a small siz
 remaining error so that the search can home in); the candidates that bring the pads closer
 to their targets (:func:`~prehension.baselines.base.grasp_error`: each pad to its side of the
 object) are tried best first, and the first that MuJoCo's contact query finds clear
-(:meth:`~prehension.collision.CollisionChecker.min_distance` >= 0) is taken.  A posture from
+(:meth:`~prehension.collision.CollisionChecker.clearance` >= 0) is taken.  A posture from
 which ``tries`` rounds of candidates all fail is a dead end: the search backtracks to the
 posture before it.  The search ends when the pads are within ``tolerance`` of their targets
 or after ``budget`` rounds.  The path from the start to the final posture, timed along its
@@ -101,7 +101,7 @@ class MelSearch(BaselinePlanner):
                 if ce[i] >= e:
                     break
                 checks += 1
-                if checker.min_distance(cands[i]) >= 0.0:
+                if checker.clearance(cands[i]) >= 0.0:
                     stack.append(cands[i])
                     errs.append(float(ce[i]))
                     fails.append(0)

@@ -2,7 +2,7 @@
 
 The nine joint angles form a ``RealVectorStateSpace`` bounded by the joint limits; a state is
 valid when MuJoCo's contact query finds the body clear of everything
-(:meth:`prehension.collision.CollisionChecker.min_distance` >= 0); motions are checked at a
+(:meth:`prehension.collision.CollisionChecker.clearance` >= 0); motions are checked at a
 resolution of 1% of the space's extent; the goal is a posture (default: the 2001 planner's).
 The solution is simplified (OMPL's ``PathSimplifier``: shortcutting and smoothing) and timed
 along its joint-space arc by the minimum-jerk fraction
@@ -122,7 +122,7 @@ class RRTConnect(BaselinePlanner):
             calls[0] += 1
             for i in range(n):
                 buf[i] = state[i]
-            return bool(checker.min_distance(buf) >= 0.0)
+            return bool(checker.clearance(buf) >= 0.0)
 
         ss.setStateValidityChecker(valid)
         si = ss.getSpaceInformation()

@@ -1,0 +1,151 @@
+"""The collision checker and the movement check, on real MuJoCo queries."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from prehension.collision import CollisionChecker
+from prehension.grasp import MovementClear
+from prehension.movement import Trajectory
+from prehension.planner import Planner, PlannerParams
+from prehension.scene import Cylinder, compose
+
+
+@pytest.fixture(scope="module")
+def fig11():
+    """The Fig. 11 kind of scene and a plan through it."""
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
+    )
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    return scene, plan
+
+
+def _near_postures(plan, n: int = 600) -> np.ndarray:
+    rng = np.random.default_rng(1)
+    base = plan.trajectory.moments(n)
+    return base + rng.normal(0.0, 0.03, base.shape)
+
+
+def test_capsule_stand_ins_give_the_cylinders_distances(fig11) -> None:
+    scene, plan = fig11
+    exact, fast = CollisionChecker(scene, capsules=False), CollisionChecker(scene)
+    assert fast.model.geom_type[scene.object_geom] == mujoco.mjtGeom.mjGEOM_CAPSULE
+    assert exact.model.geom_type[scene.object_geom] == mujoco.mjtGeom.mjGEOM_CYLINDER
+    qs = _near_postures(plan)
+    a = np.array([exact.clearance(q) for q in qs])
+    b = np.array([fast.clearance(q) for q in qs])
+    near = a < exact.margin - 1e-6
+    assert near.sum() > 100 and (a < 0).sum() > 10  # the sample meets the object and obstacle
+    assert np.abs(a - b)[near].max() < 1e-5
+    ga = np.array([exact.min_distance(q) for q in qs])
+    gb = np.array([fast.min_distance(q) for q in qs])
+    assert np.abs(ga - gb)[near].max() < 1e-5
+
+
+def test_only_pairs_with_the_body_count() -> None:
+    # Object and obstacle 2 mm apart, the arm far away at rest: nothing is reported.
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(0.042, 0.5), diameter=0.04)]
+    )
+    checker = CollisionChecker(scene)
+    assert checker.clearance(scene.start) > 0.005  # not the object-obstacle gap
+    mujoco.mj_kinematics(checker.model, checker.data)
+    mujoco.mj_collision(checker.model, checker.data)
+    arm = scene.arm_geoms
+    for geom in checker.data.contact.geom:
+        assert int(geom[0]) in arm or int(geom[1]) in arm
+    # The original model does see the object and the obstacle meet within the margin.
+    m = scene.model
+    fromto = np.zeros(6)
+    dist = mujoco.mj_geomDistance(
+        m, scene.data(), scene.object_geom, scene.obstacle_geoms[0], 0.01, fromto
+    )
+    assert dist == pytest.approx(0.002, abs=1e-4)
+
+
+def test_grip_clearance_only_in_goal_distances(fig11) -> None:
+    scene, plan = fig11
+    checker = CollisionChecker(scene, grip_clearance=0.008)
+    qs = _near_postures(plan, 300)
+    geometric = np.array([checker.clearance(q) for q in qs])
+    grip = np.array([checker.min_distance(q) for q in qs])
+    assert np.all(grip <= geometric + 1e-12)
+    gap = geometric - grip
+    assert gap.max() == pytest.approx(0.008, abs=1e-9)  # a non-distal part nearest the object
+    assert np.any(gap == 0.0)
+
+
+def test_displacement_is_the_chain_motion_of_equation_2(fig11) -> None:
+    scene, plan = fig11
+    checker = CollisionChecker(scene)
+    arm = scene.arm
+    a, b = plan.start, plan.goal
+    pa, pb = arm.planar(a), arm.planar(b)
+    points_a = np.concatenate((pa.joints, pa.index_pad[None], pa.thumb_pad[None]))
+    points_b = np.concatenate((pb.joints, pb.index_pad[None], pb.thumb_pad[None]))
+    expected = float(np.linalg.norm(points_b - points_a, axis=1).max())
+    assert checker.displacement(a, b) == pytest.approx(expected, abs=1e-9)
+
+
+def test_interval_check_finds_a_collision_between_clear_moments(fig11) -> None:
+    scene, plan = fig11
+    checker = CollisionChecker(scene)
+    clear = MovementClear(checker, scene.arm, plan.start, plan.goal, 100)
+    direct = Trajectory.direct(plan.start, plan.goal)
+    u = np.linspace(0.0, 1.0, 801)[1:]
+    dists = np.array([checker.clearance(q) for q in direct.moments(800)])
+    hit = int(np.argmin(dists))
+    assert dists[hit] < 0  # the straight movement runs into something
+    # The widest interval around the hit whose two ends are clear.
+    lo, hi = hit, hit
+    while lo > 0 and dists[lo] < 0:
+        lo -= 1
+    while hi < len(u) - 1 and dists[hi] < 0:
+        hi += 1
+    ua, ub = float(u[lo]), float(u[hi])
+    qa, qb = clear.at(plan.start, ua), clear.at(plan.start, ub)
+    da, db = checker.clearance(qa), checker.clearance(qb)
+    assert da >= 0 and db >= 0
+    assert clear.interval_shortfall(plan.start, ua, qa, da, ub, qb, db, depth=4) > 0
+    # A short stretch of free movement at the start is proven clear.
+    q1, q2 = clear.at(plan.start, 0.0), clear.at(plan.start, 0.01)
+    d1, d2 = checker.clearance(q1), checker.clearance(q2)
+    assert clear.interval_shortfall(plan.start, 0.0, q1, d1, 0.01, q2, d2, depth=4) <= 0
+
+
+def test_refinement_accepts_what_the_moment_rule_alone_rejects() -> None:
+    """Plans whose via the half-motion rule alone rejects are clear on a dense re-check."""
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
+    )
+    rejected = 0
+    for seed in range(5):
+        plan = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(scene)
+        checker = CollisionChecker(scene)
+        args = (checker, scene.arm, plan.start, plan.goal, 100)
+        assert MovementClear(*args).violation(plan.via) == 0.0
+        if MovementClear(*args, refine_depth=0).violation(plan.via) > 0.0:
+            rejected += 1
+            dense = min(checker.clearance(q) for q in plan.trajectory.moments(2000))
+            assert dense > -0.0005
+    assert rejected >= 1
+
+
+def test_movement_leaving_a_joint_range_fails(fig11) -> None:
+    scene, plan = fig11
+    arm = scene.arm
+    clear = MovementClear(CollisionChecker(scene), arm, plan.start, plan.goal, 100)
+    # A via at the thumb base's upper limit while the goal also sits near it: the
+    # compound movement (start + main + via offset) overshoots the range.
+    goal = plan.goal.copy()
+    goal[3] = arm.upper[3] - 1e-3
+    over = MovementClear(CollisionChecker(scene), arm, plan.start, goal, 100)
+    via = plan.start.copy()
+    via[3] = arm.upper[3]
+    path = over.postures(via)
+    assert path[:, 3].max() > arm.upper[3]
+    assert over.violation(via) > 0.001
+    assert clear.violation(plan.via) == 0.0
