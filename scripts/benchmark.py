@@ -5,7 +5,9 @@ same run.  Prints one JSON line.
     MUJOCO_GL=egl python scripts/benchmark.py [--quick] [--skip-video] [--table2]
 
 Keys: goal_plan_ms_median (hand and arm goal, default task, Table 1 parameters),
-grasp_plan_ms_median (goal plus via, an intermediate obstacle), posture_eval_us (goal
+grasp_plan_ms_median (goal plus via, an intermediate obstacle; the median over seeds of each
+seed's best of three identical runs, since this machine's speed drifts by up to 40% between
+runs), posture_eval_us (goal
 planning time per goal posture ranked; grasp_posture_eval_us: the whole plan's time per
 posture, via candidates included), naive_loop_us (a plain Python loop of mj_kinematics +
 mj_collision on the same scene model) and their ratio, replay_realtime_factor, video_fps,
@@ -34,6 +36,9 @@ import numpy as np  # noqa: E402
 
 from prehension.planner import Planner, PlannerParams  # noqa: E402
 from prehension.scene import Cylinder, compose, default_scene_spec  # noqa: E402
+
+#: Repeats of each seeded grasp plan in grasp_plan_ms_median (the best of them counts).
+BEST_OF = 3
 
 
 def naive_loop_us(scene, n: int = 5000) -> float:
@@ -105,9 +110,14 @@ def main() -> None:
     )
     grasp_ms, feasible = [], 0
     for seed in range(reps):
-        plan = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(obstacle)
-        grasp_ms.append(plan.planning_s * 1000)
-        feasible += plan.feasible
+        # The same seed gives the same plan: the best of BEST_OF runs is the plan's time with
+        # the least interference from the rest of the machine.
+        plans = [
+            Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(obstacle)
+            for _ in range(BEST_OF)
+        ]
+        grasp_ms.append(min(p.planning_s for p in plans) * 1000)
+        feasible += plans[0].feasible
     out["grasp_plan_ms_median"] = statistics.median(grasp_ms)
     out["grasp_plan_feasible"] = f"{feasible}/{reps}"
     try:
@@ -117,8 +127,14 @@ def main() -> None:
     else:
         goal = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(obstacle).goal
         rrt = RRTConnect(np.random.default_rng(0))
-        rrt_plans = [rrt.plan(obstacle, goal=goal) for _ in range(reps)]
-        out["rrtconnect_ms_median"] = statistics.median(r.planning_s * 1000 for r in rrt_plans)
+        rrt_plans = [rrt.plan(obstacle, goal=goal) for _ in range(reps * BEST_OF)]
+        # OMPL's stream is process-wide, so its runs are not repeats of one another: the median
+        # over every run, and beside it the median of the best of each BEST_OF in a row.
+        rrt_ms = [r.planning_s * 1000 for r in rrt_plans]
+        out["rrtconnect_ms_median"] = statistics.median(rrt_ms)
+        out["rrtconnect_best_of_ms_median"] = statistics.median(
+            min(rrt_ms[i : i + BEST_OF]) for i in range(0, len(rrt_ms), BEST_OF)
+        )
         planner = Planner(PlannerParams(), rng=np.random.default_rng(0))
         ours = planner.plan(obstacle)
         out["posture_planner_deepest_penetration_mm"] = (

@@ -103,9 +103,8 @@ class CollisionChecker:
         hand = arm & np.isin(m.geom_bodyid, list(hand_ids))
         obj = np.zeros(ng, dtype=bool)
         obj[scene.object_geom] = True
-        # Pairs that count: the body against anything (itself included) for full checks; the
-        # hand against the object or itself for hand-only checks.
-        self.full_pairs = arm[:, None] | arm[None, :]
+        # Pairs that count for hand-only checks: the hand against the object or itself (the
+        # collision bits already keep only pairs with a part of the body in them).
         hand_obj = (hand[:, None] & (hand | obj)[None, :]) | ((hand | obj)[:, None] & hand[None, :])
         self.hand_pairs = hand_obj
         # A precision grip: at the object only the distal phalanges come close; every other
@@ -116,6 +115,7 @@ class CollisionChecker:
         self.extra[np.ix_(others, obj)] = grip_clearance
         self.extra[np.ix_(obj, others)] = grip_clearance
         self._extra_flat = self.extra.ravel()
+        self._ngeom = ng
         arm_bodies = np.unique(m.geom_bodyid[arm])
         self._arm_bodies = arm_bodies
         # The chain's points beyond its joints: the tips and the pads (not the grasp site,
@@ -147,9 +147,20 @@ class CollisionChecker:
     def min_distance(self, posture: NDArray[np.float64]) -> float:
         """Smallest distance of the body to anything at ``posture`` [m] (<= margin), with the
         grip clearance taken off the distances of the hand's non-distal parts to the object."""
-        self.set_posture(posture)
-        dist, _ = self._distances(self.full_pairs)
-        return float(dist.min()) if dist.size else self.margin
+        d = self.data
+        d.qpos[self.qpos_adr] = posture
+        if self._object_moved:
+            d.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
+            self._object_moved = False
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        self.calls += 1
+        if not d.ncon:
+            return self.margin
+        contact = d.contact
+        geom = contact.geom
+        # The collision bits already drop every pair without a part of the body.
+        return float((contact.dist - self._extra_flat[geom[:, 0] * self._ngeom + geom[:, 1]]).min())
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at

@@ -219,6 +219,10 @@ class MovementClear(Requirement):
         max_clearance: cap on the required clearance at a moment [m].
         refine_depth: how many times a tight interval may be halved (0: the moment rule
             alone).
+        grip: hold the hand's non-distal parts to the precision grip's clearance from the
+            object along the way (:meth:`~prehension.collision.CollisionChecker.min_distance`),
+            so that only the pads arrive at it; ``False`` judges the plain geometric distance
+            (:meth:`~prehension.collision.CollisionChecker.clearance`).
     """
 
     name = "movement clear"
@@ -233,8 +237,11 @@ class MovementClear(Requirement):
         moments: int,
         max_clearance: float = 0.005,
         refine_depth: int = 3,
+        grip: bool = False,
     ) -> None:
         self.checker, self.arm = checker, arm
+        self.grip = bool(grip)
+        self._distance = checker.min_distance if grip else checker.clearance
         self.refine_depth = int(refine_depth)
         self.lower, self.upper = arm.lower, arm.upper
         self.start, self.goal = np.asarray(start), np.asarray(goal)
@@ -249,7 +256,7 @@ class MovementClear(Requirement):
         self.order = _coarse_to_fine(moments)
         self._orders: dict[int, list[int]] = {}
         self.moments_checked = 0
-        self._start_clearance = max(0.0, checker.clearance(self.start))
+        self._start_clearance = max(0.0, self._distance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
         """The g moments of the compound movement through ``via``, shape (g, 9)."""
@@ -308,7 +315,7 @@ class MovementClear(Requirement):
             return short
         um = 0.5 * (ua + ub)
         qm = self.at(via, um)
-        dm = self.checker.clearance(qm)
+        dm = self._distance(qm)
         if dm < 0.0:
             return -dm
         left = self.interval_shortfall(via, ua, qa, da, um, qm, dm, depth - 1)
@@ -344,7 +351,7 @@ class MovementClear(Requirement):
             # Out of range: the body would be carried that far past a limit [m].
             self.moments_checked += 1
             return float(0.001 + np.maximum(outside, 0.0) @ reach)
-        clearance = self.checker.clearance
+        clearance = self._distance
         order = self._order()
         for n, i in enumerate(order, start=1):
             q = path[i]
@@ -515,12 +522,13 @@ def repelled_via(
             break
         i = clear.killer
         q = clear.moment(via, i)
-        dist = clear.checker.clearance(q)
+        distance = clear._distance
+        dist = distance(q)
         grad = np.empty(len(q))
         for j in range(len(q)):
             dq = q.copy()
             dq[j] += eps
-            grad[j] = (clear.checker.clearance(dq) - dist) / eps
+            grad[j] = (distance(dq) - dist) / eps
         norm2 = float(grad @ grad)
         weight = float(clear.via[i])
         if norm2 < 1e-12 or weight < 1e-3:

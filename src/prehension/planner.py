@@ -4,17 +4,19 @@ A :class:`Planner` is a practising person: it keeps its posture memory and its d
 across trials.  Each :meth:`Planner.plan` call runs
 
 1. the hand's subproblem (constraints 1-3) over the finger joints: best-instance retrieval
-   over every stored posture, then diffusion 'til the deadline;
+   over every stored posture, then diffusion 'til the deadline (again around the best hand,
+   up to ``hand_rounds`` rounds, if nothing acceptable was found);
 2. the arm's subproblem (constraints 4-6) over shoulder, elbow and wrist, likewise, with the
    hand's shape fixed; optionally a sub-grain refinement (see :class:`PlannerParams`);
 3. the via posture (constraint 7): if the straight joint-space movement is clear at g
-   moments the via is the start; otherwise diffusion around the most promising via posture
-   for the cheapest back-and-forth that makes the compound movement clear, and, if none
-   does, the same for up to ``goal_retries`` other exact grasps of the arm.
+   moments the via is the start; otherwise diffusion, on the via lattice, around the most
+   promising via posture for the cheapest back-and-forth that makes the compound movement
+   clear, and, if none does, the same for up to ``goal_retries`` other exact grasps of the
+   arm.
 
-The extensions beyond the article (sub-grain refinement, the via candidates, via rounds,
-goal re-choice) are parameters of :class:`PlannerParams`, each listed in ``docs/model.md``
-with the setting that gives the article's behaviour.
+The extensions beyond the article (sub-grain refinement, hand rounds, the via lattice, the via
+candidates, via rounds, goal re-choice) are parameters of :class:`PlannerParams`, each listed
+in ``docs/model.md`` with the setting that gives the article's behaviour.
 
 The result is a frozen :class:`Plan`.  An infeasible task returns a plan with
 ``feasible=False``, its best attempt and the first constraint it could not meet.
@@ -181,8 +183,8 @@ class Plan:
         moments_checked: g, the moments checked along the movement.
         via_cycles: shells the via search visited.
         via_postures_evaluated: via candidates ranked.
-        min_distance: smallest clearance along the movement before the final moment, on
-            the planner's own moments [m].
+        min_distance: smallest geometric clearance along the movement before the final
+            moment, on the planner's own moments [m].
         travel_cost: travel cost of the goal from the start (eqs. 3-6).
         planning_s: wall time of goal and via planning [s].
         refined: whether the arm goal was moved off the lattice.
@@ -498,7 +500,6 @@ class Planner:
         k = np.asarray(p.expense)
         straight = self._straight(checker, q0, goal)
         clear, T = straight.clear, straight.time
-
         if straight.ok:
             return straight
         via_h = Hierarchy([clear, ViaCost(q0, k, T)])

@@ -57,6 +57,8 @@ TABLE2_N = 600
 HAND_XY: tuple[float, float] = (0.0, 0.20)
 #: The Fig. 4 grasp: a 5 cm cylinder 30 cm from the hand at 90 degrees [m].
 FIG4_OBJECT: tuple[float, float, float] = (0.0, 0.50, 0.05)
+#: Further seeds of the Fig. 4 grasp (its timing is one seed's; these show the spread).
+FIG4_SEEDS = 20
 
 
 # --------------------------------------------------------------------------------------------
@@ -510,6 +512,26 @@ def reproduce_fig4(opts: RunOptions) -> dict[str, Any]:
             "index_reverses": True,
         },
     }
+    # The same grasp from other seeds: how much of the one grasp's timing is its seed's.
+    n_seeds = FIG4_SEEDS if opts.n is None else max(1, opts.n)
+    spread = []
+    for s in range(opts.seed + 1, opts.seed + 1 + n_seeds):
+        other = Planner(PlannerParams(), rng=np.random.default_rng(s)).plan(scene)
+        if other.feasible:
+            m = _kinematics(other.trajectory)
+            spread.append(
+                (m["max_aperture_time_pct"], m["max_aperture_cm"] - m["final_aperture_cm"])
+            )
+    if spread:
+        times, excess = np.array(spread).T
+        data["other_seeds"] = {
+            "seeds": [opts.seed + 1, opts.seed + n_seeds],
+            "feasible": len(spread),
+            "max_aperture_time_pct_median": float(np.median(times)),
+            "max_aperture_time_pct_range": [float(times.min()), float(times.max())],
+            "max_minus_final_aperture_cm_median": float(np.median(excess)),
+            "fraction_opening_wider_than_final": float(np.mean(excess > 0.05)),
+        }
     if opts.physics:
         data.update(_physics(scene, traj))
     t, q = traj.sample(301)
@@ -1611,6 +1633,7 @@ def _compare_fig4(d: dict[str, Any]) -> list[dict[str, Any]]:
             f"{_fmt(d.get('max_aperture_cm'))} > {_fmt(d.get('final_aperture_cm'))}",
             _verdict(d.get("max_aperture_cm", 0) > d.get("final_aperture_cm", 0) + 0.05),
         ),
+        *_compare_fig4_seeds(d.get("other_seeds")),
         _cmp(
             "wrist acceleration shorter than deceleration",
             "yes",
@@ -1631,6 +1654,31 @@ def _compare_fig4(d: dict[str, Any]) -> list[dict[str, Any]]:
             "yes",
             d.get("index_reverses"),
             _verdict(d.get("index_reverses") is True),
+        ),
+    ]
+
+
+def _compare_fig4_seeds(o: dict[str, Any] | None) -> list[dict[str, Any]]:
+    if not o:
+        return []
+    seeds = f"seeds {o['seeds'][0]}-{o['seeds'][1]}, {o['feasible']} feasible"
+    t, (lo, hi) = o["max_aperture_time_pct_median"], o["max_aperture_time_pct_range"]
+    frac = o["fraction_opening_wider_than_final"]
+    return [
+        _cmp(
+            f"time of max aperture, other seeds: median (range) [% MT] ({seeds})",
+            "62",
+            f"{_fmt(t)} ({_fmt(lo)}-{_fmt(hi)})",
+            _verdict(abs(t - 62.0) <= 8.0, "the median peak is elsewhere in time"),
+        ),
+        _cmp(
+            "other seeds: fraction whose max aperture exceeds the final by > 0.5 mm",
+            "1 (the hand opens wider, then closes)",
+            _fmt(frac),
+            _verdict(
+                frac >= 0.8,
+                "the other grasps reach the object with the hand already open enough",
+            ),
         ),
     ]
 
@@ -1772,7 +1820,12 @@ NOTES: dict[str, str] = {
         "samples); a joint reverses when its velocity holds both signs above 5 % of its peak "
         "and 0.01 rad/s (`prehension.measures`). Where the thumb reverses, it is the thumb's "
         "part of the via back-and-forth (eq. 14, net zero) that the planner chose to clear the "
-        "object: any digit joint with a via offset larger than its net displacement reverses."
+        "object: any digit joint with a via offset larger than its net displacement reverses. "
+        "The one grasp's timing is its seed's: the 'other seeds' rows plan the same grasp with "
+        "the next 20 seeds (different random memories and shell samples). Whether the hand "
+        "opens wider than the object depends on whether the cheapest clear via moves the "
+        "digits: the via is as close to the start as the movement allows (constraint 7b), and "
+        "from the home posture the hand is already open 3.8 cm."
     ),
     "table2": (
         "Set-up: the 38 x 10 cm rectangle is centred on the body midline, 15-25 cm beyond the "
@@ -1781,15 +1834,18 @@ NOTES: dict[str, str] = {
         "sequence with one memory); deadline min(15, g). Fits are over feasible grasps only. "
         "Why ours differ: (1) from the home posture the straight movement to the goal is never "
         "clear, so every feasible grasp uses a via posture, and the digits' via back-and-forth "
-        "adds an overshoot to the maximum aperture that varies from grasp to grasp; the FINAL "
-        "aperture (the goal's aperture) follows size almost exactly as the article's .01 line "
-        "does (the reference row above), i.e. the article's near-perfect .01 line behaves like "
-        "our goal aperture, not our maximum aperture. (2) At the coarse grains .05 and .10 our "
-        "planner finds no clear via movement for (almost) any object (the reasons column), so "
-        "there is no feasible-only fit and no slope-on-grain line; the rows marked 'reference "
-        "only' fit the best (infeasible) attempts and are not the article's measure. The "
-        "article reports no infeasible plans; its collision test is not described in enough "
-        "detail to say why it found clear movements at these grains."
+        "adds an overshoot to the maximum aperture that varies from grasp to grasp and shrinks "
+        "for large objects (the hand cannot open much beyond them): the slope of the maximum "
+        "aperture on size is below 1 at every grain, while the FINAL aperture (the goal's) "
+        "follows size with a slope of 0.99 at every grain (the reference rows). (2) The "
+        "article's slope falls with the grain because its goals lie on the lattice, whose "
+        "coarse steps fit the aperture to the object loosely. Ours takes the goal off the "
+        "lattice (sub-grain refinement, `refine`, docs/model.md), so the grain hardly changes "
+        "the fit and the slope-on-grain line is flat. The article's lattice-only setting "
+        "cannot be fitted here: with `refine=False`, on the first 100 objects of each grain, "
+        "42 grasps at .01, 2 at .05 and none at .10 were feasible (the lattice goal misses "
+        "the 2 mm grasp tolerance that a physical grip needs). The few infeasible grasps are "
+        "left out of the fits; the rows marked 'reference only' include their best attempts."
     ),
     "size": (
         "Set-up: 600 grasps from the home posture to one place (Fig. 4's, 30 cm ahead), sizes "
