@@ -1895,8 +1895,8 @@ NOTES: dict[str, str] = {
         "the object the shoulder's angle is nearly fixed by the target, so it has little room "
         "to compensate; the elbow and the wrist trade (a dearer elbow moves less and the "
         "wrist makes up for it, see `other_joints_mean_change_deg` in expense.json), while our "
-        "wrist moves only a few degrees at the goal even at expense 1, leaving little to "
-        "reduce."
+        "wrist hardly moves at the goal even at expense 1 (see the table), so what it saves "
+        "is small in degrees."
     ),
     "experiment": (
         "Set-up: targets 20, 30, 40 cm from the resting hand (0, 20) cm at 45, 90, 135 degrees "
@@ -1904,8 +1904,7 @@ NOTES: dict[str, str] = {
         "to -x); 3 cm cylinders; 27 shoulder/elbow/wrist expense combinations of 0.5, 1.0, "
         "1.5 with fingers 1; 100 samples per movement. Curvature = largest distance of the "
         "shoulder-elbow joint path from its chord over the chord's length; the means are over "
-        "feasible grasps, and the 45 degree targets are the least often feasible (see the "
-        "table), so their mean rests on fewer grasps. The plots use the "
+        "feasible grasps (see the table for how many). The plots use the "
         "article's best-fitting 0.5/0.5/1.5. The article's fit to participants cannot be "
         "redone without their paths."
     ),
