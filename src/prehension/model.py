@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -324,42 +325,39 @@ class Arm:
     def pads(self, posture: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The two pad points as complex numbers x + iy [m], each of shape (...).
 
-        The same equation 2 as :meth:`planar`, along the two digit chains only (the searches
-        ask for the pads of thousands of candidates).
+        The same equation 2 as :meth:`planar`, along the two digit chains only and in nested
+        (Horner) form, ``wrist + e^{i hand} (palm + e^{i q4} (...))``.  The searches ask for
+        the pads of thousands of candidates that share some joint angles (the hand's search
+        keeps the arm's, the arm's keeps the digits'): a joint whose angle is the same in the
+        whole batch costs one complex exponential, not one per posture.
         """
         q = np.asarray(posture, dtype=np.float64)
         o = self._complex_offsets
-        hand = q[..., 0] + q[..., 1] + q[..., 2]
-        angles = np.stack(
-            (
-                q[..., 0],
-                q[..., 0] + q[..., 1],
-                hand,
-                hand + q[..., 4],
-                hand + q[..., 4] + q[..., 5],
-                hand + q[..., 4] + q[..., 5] + q[..., 6],
-                hand + q[..., 3],
-                hand + q[..., 3] + q[..., 7],
-                hand + q[..., 3] + q[..., 7] + q[..., 8],
-            )
+        flat = q.reshape(-1, 9)
+        if not len(flat):
+            empty = np.zeros(q.shape[:-1], dtype=np.complex128)
+            return empty, empty.copy()
+        varying = (flat != flat[0]).any(axis=0)
+        turns = np.exp(1j * flat[:, varying]).T  # (varying joints, n)
+        e: list[Any] = []
+        k = 0
+        for j in range(9):
+            if varying[j]:
+                e.append(turns[k])
+                k += 1
+            else:
+                e.append(complex(np.exp(1j * flat[0, j])))
+        hand = e[0] * e[1] * e[2]
+        wrist = complex(*self.shoulder_xy) + e[0] * (o["upper"] + e[1] * o["fore"])
+        index = wrist + hand * (o["palm"] + e[4] * (o["i1"] + e[5] * (o["i2"] + e[6] * o["ipad"])))
+        thumb = wrist + hand * (
+            o["thumb0"] + e[3] * (o["t1"] + e[7] * (o["t2"] + e[8] * o["tpad"]))
         )
-        turn = np.exp(1j * angles)
-        wrist = complex(*self.shoulder_xy) + o["upper"] * turn[0] + o["fore"] * turn[1]
-        index = (
-            wrist
-            + o["palm"] * turn[2]
-            + o["i1"] * turn[3]
-            + o["i2"] * turn[4]
-            + o["ipad"] * turn[5]
+        shape = q.shape[:-1]
+        return (
+            np.broadcast_to(index, (len(flat),)).reshape(shape),
+            np.broadcast_to(thumb, (len(flat),)).reshape(shape),
         )
-        thumb = (
-            wrist
-            + o["thumb0"] * turn[2]
-            + o["t1"] * turn[6]
-            + o["t2"] * turn[7]
-            + o["tpad"] * turn[8]
-        )
-        return index, thumb
 
     def aperture(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance between the two pad points [m] for postures of shape (..., 9)."""
