@@ -383,3 +383,23 @@ def test_each_actuator_tracks_a_step(arm: Arm, j: int) -> None:
 
 def test_model_path_names_the_file() -> None:
     assert model_path("arm.xml").name == "arm.xml"
+
+
+def test_pads_match_equation_2_for_batches_that_share_joints() -> None:
+    """Arm.pads (nested form, shared exponentials) against Arm.planar (eq. 2)."""
+    arm = Arm.load()
+    rng = np.random.default_rng(3)
+    q = rng.uniform(arm.lower, arm.upper, size=(64, 9))
+    hand_batch = np.repeat(arm.home[None, :], 64, axis=0)
+    hand_batch[:, 3:] = q[:, 3:]  # the hand's search: arm angles shared
+    arm_batch = np.repeat(arm.home[None, :], 64, axis=0)
+    arm_batch[:, :3] = q[:, :3]  # the arm's search: digit angles shared
+    for batch in (q, hand_batch, arm_batch, q[:1], q.reshape(8, 8, 9)):
+        index, thumb = arm.pads(batch)
+        pts = arm.planar(batch)
+        assert index.shape == batch.shape[:-1]
+        assert np.allclose(np.stack((index.real, index.imag), -1), pts.index_pad, atol=1e-14)
+        assert np.allclose(np.stack((thumb.real, thumb.imag), -1), pts.thumb_pad, atol=1e-14)
+    index, _ = arm.pads(arm.home)
+    assert index.shape == ()
+    assert arm.pads(np.zeros((0, 9)))[0].shape == (0,)

@@ -322,7 +322,9 @@ class Arm:
             hand_angle=a_hand,
         )
 
-    def pads(self, posture: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def pads(
+        self, posture: NDArray[np.float64]
+    ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
         """The two pad points as complex numbers x + iy [m], each of shape (...).
 
         The same equation 2 as :meth:`planar`, along the two digit chains only and in nested
