@@ -144,17 +144,19 @@ class CollisionChecker:
             self.data.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
             self._object_moved = False
 
-    def min_distance(self, posture: NDArray[np.float64]) -> float:
-        """Smallest distance of the body to anything at ``posture`` [m] (<= margin), with the
-        grip clearance taken off the distances of the hand's non-distal parts to the object."""
+    def _collide(self, posture: NDArray[np.float64]) -> mujoco.MjData:
+        """:meth:`set_posture`, then MuJoCo's kinematics and collision pass; the scratch data."""
+        self.set_posture(posture)
         d = self.data
-        d.qpos[self.qpos_adr] = posture
-        if self._object_moved:
-            d.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
-            self._object_moved = False
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_collision(self.model, d)
         self.calls += 1
+        return d
+
+    def min_distance(self, posture: NDArray[np.float64]) -> float:
+        """Smallest distance of the body to anything at ``posture`` [m] (<= margin), with the
+        grip clearance taken off the distances of the hand's non-distal parts to the object."""
+        d = self._collide(posture)
         if not d.ncon:
             return self.margin
         contact = d.contact
@@ -169,14 +171,7 @@ class CollisionChecker:
         The fast path of the movement checks: the model's collision bits already drop the
         pairs that do not count, so the value is the smallest contact distance.
         """
-        d = self.data
-        d.qpos[self.qpos_adr] = posture
-        if self._object_moved:
-            d.qpos[self.obj_adr : self.obj_adr + 7] = self.home_object
-            self._object_moved = False
-        mujoco.mj_kinematics(self.model, d)
-        mujoco.mj_collision(self.model, d)
-        self.calls += 1
+        d = self._collide(posture)
         return float(d.contact.dist.min()) if d.ncon else self.margin
 
     def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
@@ -194,11 +189,7 @@ class CollisionChecker:
     def closest(self, posture: NDArray[np.float64]) -> tuple[float, tuple[str, str]]:
         """Smallest geometric distance (as :meth:`clearance`) and the names of the two geoms
         that meet there."""
-        self.set_posture(posture)
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_collision(self.model, self.data)
-        self.calls += 1
-        contact = self.data.contact
+        contact = self._collide(posture).contact
         dist, geom = contact.dist, contact.geom
         if not dist.size:
             return self.margin, ("", "")

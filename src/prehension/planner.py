@@ -300,26 +300,11 @@ class Planner:
         )
         cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
         cands[1:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
-        hand_out = diffuse(
-            hand,
-            retrieve(hand, cands, self.rng),
-            FINGER_JOINTS,
-            step,
-            arm.lower,
-            arm.upper,
-            self.deadline,
-            self.rng,
-            p.shell_budget,
-            p.coupled,
-            retrieved=len(cands),
-        )
-        rounds = 1
-        while not hand_out.choice.acceptable and rounds < p.hand_rounds:
-            # Diffuse again around the best hand found (see PlannerParams.hand_rounds); found
-            # after the first round counts as found at the deadline.
-            again = diffuse(
+
+        def hand_search(centre: Choice, retrieved: int = 0) -> SearchOutcome:
+            return diffuse(
                 hand,
-                hand_out.choice,
+                centre,
                 FINGER_JOINTS,
                 step,
                 arm.lower,
@@ -328,7 +313,15 @@ class Planner:
                 self.rng,
                 p.shell_budget,
                 p.coupled,
+                retrieved=retrieved,
             )
+
+        hand_out = hand_search(retrieve(hand, cands, self.rng), retrieved=len(cands))
+        rounds = 1
+        while not hand_out.choice.acceptable and rounds < p.hand_rounds:
+            # Diffuse again around the best hand found (see PlannerParams.hand_rounds); found
+            # after the first round counts as found at the deadline.
+            again = hand_search(hand_out.choice)
             hand_out = SearchOutcome(
                 again.choice,
                 self.deadline,
