@@ -7,13 +7,13 @@ same run.  Prints one JSON line.
 Keys: goal_plan_ms_median (hand and arm goal, default task, Table 1 parameters),
 grasp_plan_ms_median (goal plus via, an intermediate obstacle; the median over seeds of each
 seed's best of three identical runs, since this machine's speed drifts by up to 40% between
-runs), posture_eval_us (goal planning time per goal posture ranked; grasp_posture_eval_us: the
-whole plan's time per posture, via candidates included), naive_loop_us (a plain Python loop of
-mj_kinematics + mj_collision on the same scene model) and their ratio, replay_realtime_factor
-(the best of five identical replays), video_fps, raw_render_fps and their ratio,
-rrtconnect_ms_median (and the median of its best of three in a row) with both planners'
-deepest penetration on the dense re-check, and with --table2 table2_full_s (the 1,800-grasp
-Table 2 sweep on 2 processes).
+runs; grasp_via_ms_median: its via search alone), posture_eval_us (goal planning time per
+goal posture ranked; grasp_posture_eval_us: the whole plan's time per posture, via candidates
+included), naive_loop_us (a plain Python loop of mj_kinematics + mj_collision on the same
+scene model) and their ratio, replay_realtime_factor (the best of five identical replays),
+video_fps, raw_render_fps and their ratio, rrtconnect_ms_median (and the median of its best of
+three in a row) with both planners' deepest penetration on the dense re-check, and with
+--table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
 Targets (issue tracker): goal planning < 30 ms, grasp planning < 50 ms,
 posture evaluation <= 0.5 x the naive loop, replay >= 50 x real time, video >= 0.8 x raw,
 Table 2 under 120 s.
@@ -108,7 +108,7 @@ def main() -> None:
     obstacle = compose(
         Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
     )
-    grasp_ms, feasible = [], 0
+    grasp_ms, via_ms, feasible = [], [], 0
     for seed in range(reps):
         # The same seed gives the same plan: the best of BEST_OF runs is the plan's time with
         # the least interference from the rest of the machine.
@@ -116,9 +116,13 @@ def main() -> None:
             Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(obstacle)
             for _ in range(BEST_OF)
         ]
-        grasp_ms.append(min(p.planning_s for p in plans) * 1000)
+        best = min(plans, key=lambda p: p.planning_s)
+        grasp_ms.append(best.planning_s * 1000)
+        via_ms.append((best.planning_s - best.goal_planning_s) * 1000)
         feasible += plans[0].feasible
     out["grasp_plan_ms_median"] = statistics.median(grasp_ms)
+    # The via part alone (the path to a given goal: what RRTConnect below is timed on).
+    out["grasp_via_ms_median"] = statistics.median(via_ms)
     out["grasp_plan_feasible"] = f"{feasible}/{reps}"
     try:
         from prehension.baselines.rrtconnect import RRTConnect
