@@ -123,6 +123,8 @@ def test_memory_round_trip_and_bad_files(tmp_path) -> None:
         PostureMemory(5, [arm.home, bad])
     with pytest.raises(InvalidInputError, match="postures.*rows of 9"):
         PostureMemory(5, [arm.home[:8]])
+    with pytest.raises(InvalidInputError, match="postures.*rows of 9"):
+        PostureMemory(5, [arm.home, arm.home[:8]])  # ragged
     # The array view follows additions.
     first = mem.array()
     mem.add(arm.lower)

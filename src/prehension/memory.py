@@ -31,9 +31,9 @@ class PostureMemory:
         self.capacity = v.integer("memory", capacity, 1, 100_000)
         self._store: deque[NDArray[np.float64]] = deque(maxlen=self.capacity)
         self._array: NDArray[np.float64] | None = None
-        batch = np.asarray(list(postures) if not isinstance(postures, np.ndarray) else postures)
-        if batch.size:
-            for p in v.matrix("postures", batch, len(JOINT_NAMES))[-self.capacity :]:
+        rows = postures if isinstance(postures, np.ndarray) else list(postures)
+        if len(rows):
+            for p in v.matrix("postures", rows, len(JOINT_NAMES))[-self.capacity :]:
                 row = p.copy()
                 row.setflags(write=False)
                 self._store.append(row)
@@ -63,7 +63,7 @@ class PostureMemory:
         return len(self._store)
 
     def array(self) -> NDArray[np.float64]:
-        """Stored postures, oldest first, shape (k, 9)."""
+        """Stored postures, oldest first, shape (k, 9); read-only (kept until the next add)."""
         if not self._store:
             return np.zeros((0, len(JOINT_NAMES)))
         if self._array is None:

@@ -6,7 +6,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from prehension.errors import InvalidInputError
 
@@ -97,9 +97,7 @@ def vector(
     return v
 
 
-def matrix(
-    field: str, value: Sequence[Sequence[float]] | NDArray[np.float64], cols: int
-) -> NDArray[np.float64]:
+def matrix(field: str, value: ArrayLike, cols: int) -> NDArray[np.float64]:
     """A finite float array of shape ``(n, cols)``; the message names the first bad element."""
     try:
         m = np.asarray(value, dtype=np.float64)
