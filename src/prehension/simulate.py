@@ -51,6 +51,10 @@ from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.scene import Scene
 
 Feedforward = Literal["none", "lead", "inverse_dynamics"]
+
+#: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
+#: from the pad into the object, and the phalanx's body.
+PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
 FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
 
 #: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
@@ -59,16 +63,21 @@ _CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
 #: Most the grip-load coupling may raise the squeeze, in multiples of the grip force.
 GRIP_LOAD_LIMIT = 3.0
 
+#: Gain of the grip-load coupling [1/s]: the grip level rises by this rate times the relative
+#: shortfall of the less loaded pad's force (0.2 a control period at 500 Hz).
+GRIP_LOAD_GAIN = 100.0
 
-def _multiple(field: str, rate: float, timestep: float) -> int:
-    """Physics steps per period of ``rate``; the period must be a whole number of steps."""
+
+def _multiple(field: str, rate: float, timestep: float, period: str = "time step") -> int:
+    """Periods ``timestep`` per period of ``rate``; the period must be a whole number of them."""
     steps = 1.0 / (rate * timestep)
     n = round(steps)
     if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
         raise InvalidInputError(
             field,
-            f"1/{field} must be a whole multiple of the time step {timestep:g} s "
-            f"(rates 1/(k*timestep) for k >= 1, at most {1.0 / timestep:g} Hz); got {rate:g} Hz",
+            f"1/{field} must be a whole multiple of the {period} {timestep:g} s "
+            f"(rates 1/(k*{timestep:g} s) for k >= 1, at most {1.0 / timestep:g} Hz); "
+            f"got {rate:g} Hz",
         )
     return n
 
@@ -82,6 +91,12 @@ class ReplayParams:
             contacts (``solref`` 4 ms) stable with the implicit-fast integrator.
         control_rate: rate at which actuator targets are updated [Hz]; ``1 / control_rate``
             must be a whole number of time steps.
+        grip_rate: rate at which the grip controller reads the pads' contacts and recomputes
+            the digits' targets during the squeeze, the transport and the hold [Hz];
+            ``1 / grip_rate`` must be a whole number of control periods.  100 Hz is within
+            the rate at which people adjust their grip force (Johansson and Westling 1984:
+            the grip follows the load within about 100 ms); ``grip_rate = control_rate``
+            recomputes it every control period.
         sample_rate: rate of the record [Hz]; ``1 / sample_rate`` must be a whole number of
             time steps.
         feedforward: ``"none"`` (targets are the planned angles), ``"lead"`` (targets lead by
@@ -97,10 +112,16 @@ class ReplayParams:
             at most 0.15 m long; zero skips the movement (the hold remains).
         transport_duration: length of the transport movement [s], in (0, 5].
         hold_duration: hold at the end of the transport [s], in [0, 5].
+        sleep: let the object sleep while it rests untouched (MuJoCo's island sleeping,
+            ``mjENBL_SLEEP``): a resting object is frozen and its table contacts are neither
+            computed nor recorded until the hand touches it (the arm is actuated and never
+            sleeps; a contact with it wakes the object).  False: the object is simulated
+            at rest too.
     """
 
     timestep: float = 0.002
     control_rate: float = 500.0
+    grip_rate: float = 100.0
     sample_rate: float = 250.0
     feedforward: Feedforward = "lead"
     close_speed: float = 0.05
@@ -110,11 +131,20 @@ class ReplayParams:
     transport_displacement: tuple[float, float] = (0.0, -0.05)
     transport_duration: float = 0.5
     hold_duration: float = 0.1
+    sleep: bool = True
 
     def __post_init__(self) -> None:
         v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
         _multiple("control_rate", v.positive("control_rate", self.control_rate), self.timestep)
         _multiple("sample_rate", v.positive("sample_rate", self.sample_rate), self.timestep)
+        _multiple(
+            "grip_rate",
+            v.positive("grip_rate", self.grip_rate),
+            self.control_steps * self.timestep,
+            "control period",
+        )
+        if not isinstance(self.sleep, bool):
+            raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
         if self.feedforward not in FEEDFORWARDS:
             raise InvalidInputError(
                 "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"
@@ -135,6 +165,13 @@ class ReplayParams:
         return _multiple("control_rate", self.control_rate, self.timestep)
 
     @property
+    def grip_periods(self) -> int:
+        """Control periods per grip controller period."""
+        return _multiple(
+            "grip_rate", self.grip_rate, self.control_steps * self.timestep, "control period"
+        )
+
+    @property
     def sample_steps(self) -> int:
         """Physics steps per record sample."""
         return _multiple("sample_rate", self.sample_rate, self.timestep)
@@ -151,6 +188,8 @@ class _Replay:
         self.p = params
         m = copy.copy(scene.model)
         m.opt.timestep = params.timestep
+        if params.sleep:
+            m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.m = m
         self.d = mujoco.MjData(m)
         arm = scene.arm
@@ -207,8 +246,14 @@ class _Replay:
         self._pad_of = np.full(m.ngeom, -1, dtype=np.int64)
         for k, geoms in enumerate(self.pad_geoms):
             self._pad_of[list(geoms)] = k
+        self._pad_of_list: list[int] = self._pad_of.tolist()
+        # Per digit chain: its joints, their dofs and their servo gains.
+        self._chain_cols = tuple(
+            (np.array(c), np.array(self.vadr[list(c)]), self.kp[list(c)]) for c in _CHAINS
+        )
         self._force = np.zeros(6)
         self._ctrl_view = self.d.ctrl[:9]
+        self._site_xpos = self.d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
         self._jac = np.zeros((3, m.nv))
         self._grip_base = np.array(trajectory.start, dtype=np.float64)
         self._grip_line = np.array([1.0, 0.0])
@@ -256,28 +301,59 @@ class _Replay:
                 n -= k
         self.step = step
 
-    def pad_touch(self) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-        """Whether each pad's phalanx touches the object (distance <= 0), and its normal
-        force on the object [N], from the contacts of the last physics step."""
+    def pad_state(
+        self,
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], tuple[PadHit | None, PadHit | None]]:
+        """The pads on the object, from the contacts of the last physics step, in one pass.
+
+        Returns:
+            Whether each pad's phalanx touches the object (distance <= 0), shape (2,); its
+            normal force on the object [N], shape (2,), summed in contact order; and where
+            each touches it (:data:`PadHit`: the deepest contact within 0.1 mm; ``None``
+            without one).
+        """
         touch = np.zeros(2, dtype=bool)
-        force = np.zeros(2)
         d = self.d
         n = d.ncon
         if n == 0:
-            return touch, force
-        geom = d.contact.geom[:n]
-        dist = d.contact.dist[:n]
-        for i in np.flatnonzero(
-            ((geom[:, 0] == self.obj) | (geom[:, 1] == self.obj)) & (dist <= 0)
-        ):
-            g1, g2 = int(geom[i, 0]), int(geom[i, 1])
-            other = g2 if g1 == self.obj else g1
-            for k in range(2):
-                if other in self.pad_geoms[k]:
-                    touch[k] = True
-                    mujoco.mj_contactForce(self.m, d, int(i), self._force)
-                    force[k] += self._force[0]
-        return touch, force
+            return touch, np.zeros(2), (None, None)
+        contact = d.contact
+        # Plain lists: a grasp has a handful of contacts, where per-element NumPy costs more.
+        geom = contact.geom[:n].tolist()
+        dist = contact.dist[:n].tolist()
+        obj, pad_of = self.obj, self._pad_of_list
+        force = [0.0, 0.0]
+        deepest = [math.inf, math.inf]
+        best = [-1, -1]
+        for i in range(n):
+            g1, g2 = geom[i]
+            if g1 == obj:
+                k = pad_of[g2]
+            elif g2 == obj:
+                k = pad_of[g1]
+            else:
+                continue
+            if k < 0:
+                continue
+            di = dist[i]
+            if di <= 0:
+                touch[k] = True
+                mujoco.mj_contactForce(self.m, d, i, self._force)
+                force[k] += float(self._force[0])
+            if di <= 1e-4 and di < deepest[k]:
+                deepest[k] = di
+                best[k] = i
+        hits: list[PadHit | None] = [None, None]
+        for k, i in enumerate(best):
+            if i < 0:
+                continue
+            g1, g2 = geom[i]
+            normal = np.array(contact.frame[i, :3])  # MuJoCo's normal points from geom1 to geom2
+            if g1 == obj:
+                normal = -normal
+            other = g2 if g1 == obj else g1
+            hits[k] = (np.array(contact.pos[i]), normal, int(self.m.geom_bodyid[other]))
+        return touch, np.array(force), (hits[0], hits[1])
 
     @staticmethod
     def _grown(old: NDArray[Any], size: int) -> NDArray[Any]:
@@ -296,7 +372,7 @@ class _Replay:
             self._con_start = self._grown(self._con_start, 2 * i + 1)
         mujoco.mj_getState(m, d, self._state[i], self._spec)
         self._target[i] = self.ctrl
-        self._sites[i] = d.site_xpos
+        self._sites[i] = self._site_xpos
         self._phase[i] = self.phase
         self.n = i + 1
         n = d.ncon
@@ -402,7 +478,7 @@ class _Replay:
         hold = self.ctrl.copy()
         jac = np.zeros((3, m.nv))
         while d.time < t_end - 1e-9 and not touched.all():
-            touch, _ = self.pad_touch()
+            touch, _, _ = self.pad_state()
             ctrl = self.ctrl.copy()
             pads = d.site_xpos[list(self.pad_sites), :2]
             line = pads[1] - pads[0]
@@ -437,37 +513,15 @@ class _Replay:
                 base[list(chain)] = hold[list(chain)]
         self._grip_base = base
         self._grip_line = u
-        n_sq = max(1, round(p.squeeze_duration / dt))
+        gp = p.grip_periods
+        n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
         for i in range(1, n_sq + 1):
             self._grip_level = float(main_fraction(i / n_sq)[0])
-            self._set_ctrl(self._grip_ctrl(base))
-            self.run_steps(cs)
+            self._set_ctrl(self._grip_ctrl(base, self.pad_state()[2]))
+            self.run_steps(gp * cs)
         return float(d.time)
 
-    def _pad_contact(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64], int] | None:
-        """Where digit ``k``'s phalanx touches the object: the contact point (3,) [m], the
-        unit normal (3,) from the pad into the object and the pad's body; ``None`` without a
-        contact.  With several contacts, the deepest."""
-        d, m = self.d, self.m
-        n = d.ncon
-        best: tuple[NDArray[np.float64], NDArray[np.float64], int] | None = None
-        deepest = np.inf
-        for i in range(n):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if self.obj not in (g1, g2) or c.dist > 1e-4:
-                continue
-            other = g2 if g1 == self.obj else g1
-            if other not in self.pad_geoms[k] or c.dist >= deepest:
-                continue
-            deepest = float(c.dist)
-            normal = np.array(c.frame[:3])  # MuJoCo's normal points from geom1 to geom2
-            if g1 == self.obj:
-                normal = -normal
-            best = (np.array(c.pos), normal, int(m.geom_bodyid[other]))
-        return best
-
-    def _grip_follow_load(self) -> None:
+    def _grip_follow_load(self, force: NDArray[np.float64]) -> None:
         """Grip-load coupling: raise the squeeze while the less loaded pad presses with less
         than the grip force, relax it back towards the grip force otherwise.
 
@@ -475,15 +529,19 @@ class _Replay:
         fixed squeeze the unloaded pad can leave the surface, and an object held by one pad
         pivots on the table.  People raise their grip force with the load (Johansson and
         Westling 1984); here the grip level is integrated from the shortfall of the smaller
-        pad force, within [1, :data:`GRIP_LOAD_LIMIT`] times the grip force.
+        pad force (``force``, the pads' normal forces [N]) at :data:`GRIP_LOAD_GAIN`, within
+        [1, :data:`GRIP_LOAD_LIMIT`] times the grip force.
         """
-        _, force = self.pad_touch()
         short = (self.p.grip_force - float(force.min())) / self.p.grip_force
-        self._grip_level = float(np.clip(self._grip_level + 0.2 * short, 1.0, GRIP_LOAD_LIMIT))
+        gain = GRIP_LOAD_GAIN / self.p.grip_rate
+        self._grip_level = min(max(self._grip_level + gain * short, 1.0), GRIP_LOAD_LIMIT)
 
-    def _grip_ctrl(self, base: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _grip_ctrl(
+        self, base: NDArray[np.float64], hits: tuple[PadHit | None, PadHit | None]
+    ) -> NDArray[np.float64]:
         """Digit targets that press each pad on the object with the grip force (times the
-        current grip level), recomputed from the present contacts.
+        current grip level), recomputed from the present contacts (``hits``, from
+        :meth:`pad_state`).
 
         The joint torques ``J_c^T f n`` that a force ``f`` along the contact normal ``n`` at
         the contact point needs (``J_c`` the digit's Jacobian at that point, MuJoCo's
@@ -497,20 +555,19 @@ class _Replay:
         out = base.copy()
         jac = self._jac
         f = self.p.grip_force * self._grip_level
-        for k, chain in enumerate(_CHAINS):
-            idx = list(chain)
-            hit = self._pad_contact(k)
+        for k, (idx, dofs, kp) in enumerate(self._chain_cols):
+            hit = hits[k]
+            direction = np.zeros(3)
             if hit is None:
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                direction = np.zeros(3)
                 direction[:2] = self._grip_line if k == 0 else -self._grip_line
             else:
-                point, direction, body = hit
-                direction[2] = 0.0
-                direction /= max(float(np.linalg.norm(direction)), 1e-9)
+                point, normal, body = hit
+                direction[:2] = normal[:2]
+                direction /= max(math.sqrt(float(direction.dot(direction))), 1e-9)
                 mujoco.mj_jac(m, d, jac, None, point, body)
-            tau = jac[:, self.vadr[idx]].T @ (f * direction)
-            out[idx] = base[idx] + tau / self.kp[idx]
+            tau = jac[:, dofs].T @ (f * direction)
+            out[idx] = base[idx] + tau / kp
         return out
 
     def _limited_step(
@@ -615,19 +672,26 @@ class _Replay:
                 self.kv[arm] * delta / p.transport_duration / self.kp[arm]
             )
         fingers = list(FINGER_JOINTS)
-        for ctrl in ctrls:
-            # The grip follows the contacts as the object shifts in the hand, and rises with
-            # the load (see _grip_follow_load).
-            self._grip_follow_load()
-            ctrl[fingers] = self._grip_ctrl(self._grip_base)[fingers]
-            self._set_ctrl(ctrl)
-            self.run_steps(cs)
-        for _ in range(round(p.hold_duration / dt)):
-            self._grip_follow_load()
-            goal[fingers] = self._grip_ctrl(self._grip_base)[fingers]
+        gp = p.grip_periods
+        for j in range(0, n_move, gp):
+            # Every grip period the grip follows the contacts as the object shifts in the
+            # hand, and rises with the load (see _grip_follow_load); the arm's targets change
+            # every control period.
+            self._grip_update(ctrls[j : j + gp], fingers)
+            self.drive(ctrls[j : j + gp])
+        n_hold = round(p.hold_duration / dt)
+        for j in range(0, n_hold, gp):
+            self._grip_update(goal[None], fingers)
             self._set_ctrl(goal)
-            self.run_steps(cs)
+            self.run_steps(min(gp, n_hold - j) * cs)
         return float(d.time)
+
+    def _grip_update(self, rows: NDArray[np.float64], fingers: list[int]) -> None:
+        """From the present contacts: follow the load (:meth:`_grip_follow_load`), then
+        write the grip's digit targets into ``rows`` (in place), shape (k, 9)."""
+        _, force, hits = self.pad_state()
+        self._grip_follow_load(force)
+        rows[:, fingers] = self._grip_ctrl(self._grip_base, hits)[fingers]
 
     def _grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """The pads' midpoint (x, y) [m] at ``posture`` (planar kinematics)."""
@@ -649,14 +713,15 @@ class _Replay:
         want = feature(posture) + np.array([disp[0], disp[1], 0.0])
         q = posture.copy()
         for _ in range(20):
-            err = want - feature(q)
+            here = feature(q)
+            err = want - here
             if np.linalg.norm(err) < 1e-9:
                 break
             jac = np.zeros((3, 3))
             for c, i in enumerate(idx):
                 dq = np.zeros(9)
                 dq[i] = 1e-6
-                jac[:, c] = (feature(q + dq) - feature(q)) / 1e-6
+                jac[:, c] = (feature(q + dq) - here) / 1e-6
             q[idx] = np.clip(
                 q[idx] + np.linalg.lstsq(jac, err, rcond=None)[0], self.lower[idx], self.upper[idx]
             )
