@@ -175,6 +175,8 @@ def test_bad_settings_name_the_field(scene) -> None:
         RenderSettings(width=161)
     with pytest.raises(InvalidInputError, match="^slow_motion"):
         RenderSettings(slow_motion=0.5)
+    with pytest.raises(InvalidInputError, match="^encoder_threads"):
+        RenderSettings(encoder_threads=-1)
     with pytest.raises(InvalidInputError, match="^path"):
         render_video(scene, None, "x.avi")  # type: ignore[arg-type]
 
@@ -318,3 +320,29 @@ def test_traces_are_the_same_whatever_order_the_frames_come_in(scene, record) ->
         for i, j in ((0, 0), (-1, 1))
     ]
     assert drawn[1] > drawn[0] + 20
+
+
+def test_the_trace_puts_only_its_visible_segments_in_the_scene(scene, record) -> None:
+    # Segments not reached yet are left out of the renderer's scene (on the CPU renderer a
+    # hidden line still costs its draw call); those shown join consecutive path samples.
+    from prehension.render.camera import TraceLayer
+
+    t = np.linspace(0.0, 1.0, 11)
+    paths = [np.column_stack((t, np.zeros(11), np.zeros(11))), np.column_stack((t, t, t))]
+    layer = TraceLayer(paths, t, ((1, 0, 0, 1), (0, 0, 1, 1)), 3.0)
+    scn = mujoco.MjvScene(scene.model, maxgeom=200)
+    base = 7
+    for when, segments in ((0.0, 0), (0.55, 5), (1.0, 10), (0.25, 2), (0.0, 0), (0.95, 9)):
+        scn.ngeom = base  # what update_scene leaves: the model's geoms
+        now = [p[0] + when * (p[-1] - p[0]) for p in paths]
+        layer.draw(scn, when, now)
+        assert scn.ngeom == base + 2 + 2 * segments, when
+        for j in range(segments):
+            for k, path in enumerate(paths):
+                g = scn.geoms[base + 2 + 2 * j + k]
+                # A line from path[j] (its position) as long as the step to path[j + 1].
+                np.testing.assert_allclose(g.pos, path[j], atol=1e-6)
+                step = float(np.linalg.norm(path[j + 1] - path[j]))
+                assert g.size[2] == pytest.approx(step, rel=1e-5)
+    with pytest.raises(InvalidInputError, match="paths"):
+        TraceLayer([paths[0][:5]], t, ((1, 0, 0, 1),), 3.0)

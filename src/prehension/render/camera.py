@@ -184,10 +184,14 @@ class TraceLayer:
 
     ``update_scene`` rewrites the scene's first geoms (the model's) on every frame and leaves
     the slots after them alone, so the traces live in a block right after the model's geoms:
-    each path has one slot per segment plus one for the stretch from its last sample to the
-    current point.  A frame only sets the segments that became visible since the last one
-    (hidden ones have zero length), so drawing a trace costs a few calls a frame instead of
-    one per segment: a pipeline that keeps pace with the bare renderer.
+    first one slot per path for the stretch from its last sample to the current point, then
+    the paths' segments interleaved (segment ``j`` of every path, then ``j + 1``).  The paths
+    share their sample times, so at any moment the same number of segments of each is
+    visible and the visible ones are the block's start: the scene's geom count ends the block
+    there and the segments not yet reached are never drawn (on the CPU renderer a hidden
+    line still costs its draw call: 320 of them cost about a tenth of a 640x480 frame).  A
+    segment joins two fixed samples, so it is set once, the first time it is shown; a frame
+    sets only the segments that became visible since, and the current stretches.
 
     Args:
         paths: sampled paths, each of shape (k, 3) [m], at the times ``path_t``.
@@ -205,13 +209,18 @@ class TraceLayer:
     ) -> None:
         self.paths = [np.asarray(p, dtype=np.float64) for p in paths]
         self.path_t = np.asarray(path_t, dtype=np.float64)
+        for p in self.paths:
+            if p.ndim != 2 or p.shape != (len(self.path_t), 3):
+                raise InvalidInputError(
+                    "paths", f"each must have shape ({len(self.path_t)}, 3), got {p.shape}"
+                )
         self.colours = [np.asarray(c, dtype=np.float32) for c in colours]
         self.width = float(width)
         self._base = -1
-        self._shown = [0] * len(self.paths)
+        self._ready = 0  # segments of each path set in the scene since the block started
 
     def _slots(self) -> int:
-        return sum(len(p) for p in self.paths)
+        return len(self.paths) * max(1, len(self.path_t))
 
     def _set(self, geom: Any, a: NDArray[np.float64], b: NDArray[np.float64], rgba: Any) -> None:
         line = mujoco.mjtGeom.mjGEOM_LINE
@@ -227,26 +236,19 @@ class TraceLayer:
             return
         if scn.ngeom != self._base:  # first frame, or the model's geoms changed: start over
             self._base = scn.ngeom
-            self._shown = [0] * len(self.paths)
-            i = self._base
-            for path, rgba in zip(self.paths, self.colours, strict=True):
-                for _ in range(len(path)):
-                    self._set(scn.geoms[i], path[0], path[0], rgba)
-                    i += 1
+            self._ready = 0
+        k = len(self.paths)
         n = int(np.searchsorted(self.path_t, t, side="right"))
-        first = self._base
+        real = max(0, min(n, len(self.path_t)) - 1)  # segments shown of each path
+        segments = self._base + k
+        for j in range(self._ready, real):
+            for p, (path, rgba) in enumerate(zip(self.paths, self.colours, strict=True)):
+                self._set(scn.geoms[segments + j * k + p], path[j], path[j + 1], rgba)
+        self._ready = max(self._ready, real)
         for p, (path, point, rgba) in enumerate(zip(self.paths, now, self.colours, strict=True)):
-            real = max(0, min(n, len(path)) - 1)
-            shown = self._shown[p]
-            for j in range(shown, real):
-                self._set(scn.geoms[first + j], path[j], path[j + 1], rgba)
-            for j in range(real, shown):
-                self._set(scn.geoms[first + j], path[j], path[j], rgba)
-            self._shown[p] = real
             start = path[real] if n > 0 else np.asarray(point, dtype=np.float64)
-            self._set(scn.geoms[first + len(path) - 1], start, np.asarray(point), rgba)
-            first += len(path)
-        scn.ngeom = first
+            self._set(scn.geoms[self._base + p], start, np.asarray(point), rgba)
+        scn.ngeom = segments + real * k
 
 
 def _trace_upto(
