@@ -15,11 +15,14 @@ body on the table, in three phases:
    pad's planar Jacobian) until that digit's distal phalanx touches the object; it then stops.
    When both touch, the targets of each digit are offset by ``J^T f / kp`` so that each pad
    presses with :attr:`ReplayParams.grip_force` along the pad line: a bounded grip (the
-   digit actuators' ``forcerange`` bounds it further).
+   digit actuators' ``forcerange`` bounds it further).  The grip controller reads the
+   contacts and recomputes these offsets at :attr:`ReplayParams.grip_rate`.
 3. **transport**: the shoulder, elbow and wrist move the grasp point by
    :attr:`ReplayParams.transport_displacement` keeping the hand's orientation, with the
    main-movement profile (eq. 15) over :attr:`ReplayParams.transport_duration`, then hold
    for :attr:`ReplayParams.hold_duration`; the object slides on the table in the grip.
+
+Until the hand touches it the object rests on the table asleep (:attr:`ReplayParams.sleep`).
 
 Everything :class:`~prehension.record.Record` holds is sampled at
 :attr:`ReplayParams.sample_rate`; MuJoCo's warning counters are reported at the end.
@@ -51,11 +54,11 @@ from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.scene import Scene
 
 Feedforward = Literal["none", "lead", "inverse_dynamics"]
+FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
 
 #: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
 #: from the pad into the object, and the phalanx's body.
 PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
-FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
 
 #: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
 _CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
@@ -612,6 +615,7 @@ class _Replay:
             return disp
         m = copy.copy(self.m)
         m.geom_margin[:] = 0.01
+        m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)  # a probe: all awake
         probe = mujoco.MjData(m)
         adr = self.scene.object_qpos_adr
         here = self.d.qpos[adr : adr + 2].copy()
@@ -797,7 +801,8 @@ def replay(scene: Scene, trajectory: Trajectory, params: ReplayParams | None = N
 def realtime_factor(
     scene: Scene, trajectory: Trajectory, params: ReplayParams | None = None
 ) -> float:
-    """Simulated seconds per wall-clock second of one whole :func:`replay` (target >= 50).
+    """Simulated seconds per wall-clock second of one whole :func:`replay` (the benchmark's
+    target: at least 100).
 
     Args:
         scene: the task scene.
