@@ -175,8 +175,6 @@ def test_bad_settings_name_the_field(scene) -> None:
         RenderSettings(width=161)
     with pytest.raises(InvalidInputError, match="^slow_motion"):
         RenderSettings(slow_motion=0.5)
-    with pytest.raises(InvalidInputError, match="^encoder_threads"):
-        RenderSettings(encoder_threads=-1)
     with pytest.raises(InvalidInputError, match="^path"):
         render_video(scene, None, "x.avi")  # type: ignore[arg-type]
 

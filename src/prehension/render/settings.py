@@ -53,11 +53,6 @@ class RenderSettings:
             encoder shares the CPU with Mesa's renderer, and its 1.7 ms a frame (against 2.6
             ms for ``veryfast``) keeps the pipeline at about 0.8 of bare rendering; the files
             are several times larger, still well under a megabyte for a seconds-long grasp.
-        encoder_threads: x264 threads, 0 to 64; 0 lets ffmpeg choose (1.5 per core).  One
-            thread by default: the encoder shares the CPU with Mesa's renderer, whose own
-            threads take every core, and one x264 thread spends less CPU per frame than
-            several (at 640x480, about 2.7 against 2.8 ms) and holds no frames in flight when
-            the video ends; it still encodes hundreds of 640x480 frames a second.
     """
 
     width: int = 640
@@ -73,7 +68,6 @@ class RenderSettings:
     frame: bool = True
     crf: int = 20
     preset: str = "ultrafast"
-    encoder_threads: int = 1
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -90,7 +84,6 @@ class RenderSettings:
         )
         v.integer("samples", self.samples, 0, 16)
         v.integer("crf", self.crf, 0, 51)
-        v.integer("encoder_threads", self.encoder_threads, 0, 64)
         presets = (
             "ultrafast",
             "superfast",

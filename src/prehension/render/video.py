@@ -69,16 +69,7 @@ class _Encoder(threading.Thread):
             codec="libx264",
             macro_block_size=2,
             ffmpeg_log_level="error",
-            output_params=[
-                "-preset",
-                s.preset,
-                "-crf",
-                str(s.crf),
-                "-threads",
-                str(s.encoder_threads),
-                "-movflags",
-                "+faststart",
-            ],
+            output_params=["-preset", s.preset, "-crf", str(s.crf), "-movflags", "+faststart"],
         )
         gen.send(None)  # starts ffmpeg
         return gen
