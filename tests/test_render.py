@@ -344,3 +344,24 @@ def test_the_trace_puts_only_its_visible_segments_in_the_scene(scene, record) ->
                 assert g.size[2] == pytest.approx(step, rel=1e-5)
     with pytest.raises(InvalidInputError, match="paths"):
         TraceLayer([paths[0][:5]], t, ((1, 0, 0, 1),), 3.0)
+
+
+def test_simplified_traces_pass_within_the_tolerance_of_every_sample() -> None:
+    from prehension.render.camera import simplify_paths
+
+    rng = np.random.default_rng(5)
+    t = np.linspace(0.0, 1.0, 161)
+    wiggle = np.column_stack((t, 0.02 * np.sin(7 * t), 0.001 * rng.standard_normal(161)))
+    straight = np.column_stack((t, 2 * t, np.zeros(161)))
+    keep = simplify_paths((wiggle, straight), 2e-4)
+    assert keep[0] == 0 and keep[-1] == 160 and np.all(np.diff(keep) > 0)
+    assert len(keep) < 161  # something was dropped
+    for path in (wiggle, straight):
+        for a, b in zip(keep[:-1], keep[1:], strict=True):
+            p, q = path[a], path[b]
+            for x in path[a + 1 : b]:
+                s = np.clip((x - p) @ (q - p) / ((q - p) @ (q - p)), 0, 1)
+                assert np.linalg.norm(x - p - s * (q - p)) <= 2e-4 + 1e-12
+    # A straight path alone keeps its ends only; a zero tolerance keeps every bend.
+    np.testing.assert_array_equal(simplify_paths((straight,), 2e-4), [0, 160])
+    assert len(simplify_paths((wiggle,), 0.0)) > len(keep)

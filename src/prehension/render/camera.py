@@ -20,6 +20,10 @@ INDEX_TRACE_RGBA = (1.0, 0.55, 0.1, 1.0)
 THUMB_TRACE_RGBA = (0.1, 0.75, 0.95, 1.0)
 #: Most trace segments drawn per pad (the path is resampled to at most this many).
 MAX_TRACE_SEGMENTS = 160
+#: How far a video's trace may pass from its samples [m]: samples that straight segments
+#: pass within this distance of are dropped (a fraction of a pixel at any frame size that
+#: shows the whole arm; 0.2 mm is 0.13 px in a 640x480 frame of the default grasp).
+TRACE_TOLERANCE = 2e-4
 
 _TORSO_GROUP = 1
 _ZERO3 = np.zeros(3)
@@ -249,6 +253,44 @@ class TraceLayer:
             start = path[real] if n > 0 else np.asarray(point, dtype=np.float64)
             self._set(scn.geoms[self._base + p], start, np.asarray(point), rgba)
         scn.ngeom = segments + real * k
+
+
+def simplify_paths(paths: Sequence[NDArray[np.float64]], tolerance: float) -> NDArray[np.int64]:
+    """Indices of the samples that sampled paths sharing their sample times keep: straight
+    segments between kept samples pass within ``tolerance`` [m] of every dropped sample, in
+    every path (greedy: each segment runs as far as it can); the first and last samples are
+    always kept.
+
+    Args:
+        paths: paths of the same length, each of shape (k, 3) [m].
+        tolerance: [m], >= 0.
+
+    Returns:
+        Increasing sample indices, shape (m,), m >= min(k, 2).
+    """
+    pts = [np.asarray(p, dtype=np.float64) for p in paths]
+    n = len(pts[0]) if pts else 0
+    if n <= 2:
+        return np.arange(n, dtype=np.int64)
+
+    def straight(i: int, j: int) -> bool:
+        for p in pts:
+            a, ab = p[i], p[j] - p[i]
+            rel = p[i + 1 : j] - a
+            length2 = float(ab @ ab)
+            s = np.clip(rel @ ab / length2, 0.0, 1.0) if length2 > 0 else np.zeros(len(rel))
+            if np.any(np.linalg.norm(rel - s[:, None] * ab, axis=1) > tolerance):
+                return False
+        return True
+
+    keep, i = [0], 0
+    while i < n - 1:
+        j = i + 1
+        while j + 1 < n and straight(i, j + 1):
+            j += 1
+        keep.append(j)
+        i = j
+    return np.asarray(keep, dtype=np.int64)
 
 
 def _trace_upto(

@@ -20,6 +20,7 @@ from prehension.render.camera import (
     INDEX_TRACE_RGBA,
     MAX_TRACE_SEGMENTS,
     THUMB_TRACE_RGBA,
+    TRACE_TOLERANCE,
     TraceLayer,
     _scene_option,
     _set_flags,
@@ -28,6 +29,7 @@ from prehension.render.camera import (
     framed_geoms,
     geom_corners,
     render_model,
+    simplify_paths,
     trace_width,
 )
 from prehension.render.settings import RenderSettings
@@ -159,9 +161,11 @@ class _FrameSource:
         self.record = record
         self.line_width = trace_width(settings.height)
         trace_t, trace = _trace_path(record, float(record.time[0]), float(record.time[-1]))
+        # Every line costs the CPU renderer a draw call: samples on straight stretches go.
+        keep = simplify_paths((trace.index_pad, trace.thumb_pad), TRACE_TOLERANCE)
         self.traces = TraceLayer(
-            (trace.index_pad, trace.thumb_pad),
-            trace_t,
+            (trace.index_pad[keep], trace.thumb_pad[keep]),
+            trace_t[keep],
             (INDEX_TRACE_RGBA, THUMB_TRACE_RGBA),
             trace_width(settings.height),
         )

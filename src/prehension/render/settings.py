@@ -51,7 +51,7 @@ class RenderSettings:
         crf: H.264 constant rate factor, 0 (lossless) to 51 (worst); 20 looks clean.
         preset: x264 speed preset (``ultrafast`` ... ``veryslow``).  ``ultrafast``: the
             encoder shares the CPU with Mesa's renderer, and its 1.7 ms a frame (against 2.6
-            ms for ``veryfast``) keeps the pipeline at about 0.8 of bare rendering; the files
+            ms for ``veryfast``) keeps the pipeline close to bare rendering; the files
             are several times larger, still well under a megabyte for a seconds-long grasp.
     """
 
