@@ -16,8 +16,10 @@ for the hand's non-distal parts at the object (goal postures are judged by it).
 from __future__ import annotations
 
 import copy
+import functools
 import math
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -69,6 +71,10 @@ class CollisionChecker:
         midphase: keep MuJoCo's midphase (bounding-volume trees within a body pair) on; off
             by default: it missed pairs within the margin among several world-body obstacles,
             and is slower here.
+
+    The model copies are made once per scene and setting and shared, read-only, by every
+    checker of that scene and setting (each has its own ``MjData``): a planner made for each
+    trial does not copy the scene's model again.
     """
 
     def __init__(
@@ -81,69 +87,28 @@ class CollisionChecker:
     ) -> None:
         self.scene = scene
         self.margin = float(margin)
-        m = copy.deepcopy(scene.model)
-        m.geom_margin[:] = self.margin
-        # Nothing the checks ask about involves the table (the arm lies above it; the object
-        # rests on it), so it leaves the checker's model: half the cost of mj_collision.
-        table = m.geom("table").id
-        m.geom_contype[table] = m.geom_conaffinity[table] = 0
-        ng = m.ngeom
-        arm = np.zeros(ng, dtype=bool)
-        arm[list(scene.arm_geoms)] = True
-        self.data = mujoco.MjData(m)
-        mujoco.mj_resetDataKeyframe(m, self.data, 0)
-        if capsules:
-            _cylinders_as_capsules(m, self.data, np.flatnonzero(~arm), scene.arm.plane_z)
-        # Collision bits: the body's geoms (bit 0 both ways) meet each other and everything
-        # else; the object and the obstacles (contype bit 0, no affinity) meet only the body.
-        solid = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
-        m.geom_contype[arm] = m.geom_conaffinity[arm] = 1
-        m.geom_contype[solid & ~arm] = 1
-        m.geom_conaffinity[solid & ~arm] = 0
-        if not midphase:
-            # MuJoCo's bounding-volume pass inside a body pair drops geom pairs that are within
-            # the margin when several obstacles share the world body (too large clearances
-            # near obstacles), and with a capsule or two per body it costs more than it saves;
-            # without it every pair that the broad phase passes reaches the narrow phase.
-            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
-        self.model = m
+        prep = _prepared(scene, self.margin, float(grip_clearance), bool(capsules), bool(midphase))
+        self.model, self.hand_model = prep.model, prep.hand_model
+        # Scratch data: a pair left by a checker of the same setting that is gone, or new
+        # (MuJoCo's allocation costs more than a whole goal search's retrieval).
+        pair = prep.spare.pop() if prep.spare else None
+        if pair is None:
+            pair = (mujoco.MjData(prep.model), mujoco.MjData(prep.hand_model))
+        self.data, self.hand_data = pair
+        weakref.finalize(self, prep.spare.append, pair)
+        self.data.qpos[:] = prep.qpos
+        mujoco.mj_kinematics(prep.model, self.data)
+        self.hand_data.qpos[:] = prep.hand_qpos
         self.qpos_adr = scene.arm.qpos_adr
         self.obj_adr = scene.object_qpos_adr
         self.home_object = self.data.qpos[self.obj_adr : self.obj_adr + 7].copy()
-        hand_ids = {m.body(b).id for b in HAND_BODIES}
-        hand = arm & np.isin(m.geom_bodyid, list(hand_ids))
-        obj = np.zeros(ng, dtype=bool)
-        obj[scene.object_geom] = True
-        # Pairs that count for hand-only checks: the hand against the object or itself (the
-        # collision bits already keep only pairs with a part of the body in them).
-        hand_obj = (hand[:, None] & (hand | obj)[None, :]) | ((hand | obj)[:, None] & hand[None, :])
-        self.hand_pairs = hand_obj
-        # The hand's checks run on their own copy, in which only the hand and the object take
-        # part in collisions: MuJoCo's collision bits select exactly ``hand_pairs`` (and its
-        # broad phase skips the rest of the body and the obstacles).
-        hm = copy.deepcopy(m)
-        others = ~(hand | obj)
-        hm.geom_contype[others] = hm.geom_conaffinity[others] = 0
-        self.hand_model = hm
-        self.hand_data = mujoco.MjData(hm)
-        self.hand_data.qpos[:] = self.data.qpos
-        self.hand_data.qpos[self.obj_adr + 4 : self.obj_adr + 6] = 0.0
-        # A precision grip: at the object only the distal phalanges come close; every other
-        # part of the hand keeps ``grip_clearance`` more (subtracted from its distances).
-        distal = np.isin(m.geom_bodyid, [m.body(b).id for b in PAD_BODIES])
-        self.extra = np.zeros((ng, ng))
-        others = hand & ~distal
-        self.extra[np.ix_(others, obj)] = grip_clearance
-        self.extra[np.ix_(obj, others)] = grip_clearance
-        self._extra_flat = self.extra.ravel()
-        self._ngeom = ng
-        # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
-        self._object_flat = (obj[:, None] | obj[None, :]).ravel()
-        arm_bodies = np.unique(m.geom_bodyid[arm])
-        self._arm_bodies = arm_bodies
-        # The chain's points beyond its joints: the tips and the pads (not the grasp site,
-        # a tool point in front of the palm).
-        self._arm_sites = np.array([m.site(n).id for n in _CHAIN_SITES])
+        self.hand_pairs = prep.hand_pairs
+        self.extra = prep.extra
+        self._extra_flat = prep.extra.ravel()
+        self._ngeom = prep.model.ngeom
+        self._object_flat = prep.object_flat
+        self._arm_bodies = prep.arm_bodies
+        self._arm_sites = prep.arm_sites
         self.calls = 0
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
@@ -256,6 +221,125 @@ class CollisionChecker:
             if self.clearance(postures[i]) < clearance[i]:
                 return False, int(i)
         return True, -1
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """A checker's model copies and pair tables for one scene and setting (read-only once
+    made; shared by every checker of that scene and setting, each with its own data), and
+    the scratch data of checkers that are gone, for the next ones."""
+
+    model: mujoco.MjModel
+    hand_model: mujoco.MjModel
+    qpos: NDArray[np.float64]
+    hand_qpos: NDArray[np.float64]
+    hand_pairs: NDArray[np.bool_]
+    extra: NDArray[np.float64]
+    object_flat: NDArray[np.bool_]
+    arm_bodies: NDArray[np.int64]
+    arm_sites: NDArray[np.int64]
+    spare: list[tuple[mujoco.MjData, mujoco.MjData]] = field(default_factory=list)
+
+
+#: Prepared model copies per scene (by identity; dropped with the scene) and setting.
+_PREPARED: dict[
+    int, tuple[weakref.ref[Scene], dict[tuple[float, float, bool, bool], _Prepared]]
+] = {}
+
+
+def _forget(ref: weakref.ref[Scene], key: int) -> None:
+    entry = _PREPARED.get(key)
+    if entry is not None and entry[0] is ref:
+        del _PREPARED[key]
+
+
+def _prepared(
+    scene: Scene, margin: float, grip_clearance: float, capsules: bool, midphase: bool
+) -> _Prepared:
+    """The checker's model copies for ``scene``, made once per scene and setting (see
+    :class:`CollisionChecker` for what they hold)."""
+    entry = _PREPARED.get(id(scene))
+    if entry is None or entry[0]() is not scene:
+        entry = (weakref.ref(scene, functools.partial(_forget, key=id(scene))), {})
+        _PREPARED[id(scene)] = entry
+    key = (margin, grip_clearance, capsules, midphase)
+    found = entry[1].get(key)
+    if found is None:
+        found = _prepare(scene, *key)
+        entry[1][key] = found
+    return found
+
+
+def _prepare(
+    scene: Scene, margin: float, grip_clearance: float, capsules: bool, midphase: bool
+) -> _Prepared:
+    m = copy.deepcopy(scene.model)
+    m.geom_margin[:] = margin
+    # Nothing the checks ask about involves the table (the arm lies above it; the object
+    # rests on it), so it leaves the checker's model: half the cost of mj_collision.
+    table = m.geom("table").id
+    m.geom_contype[table] = m.geom_conaffinity[table] = 0
+    ng = m.ngeom
+    arm = np.zeros(ng, dtype=bool)
+    arm[list(scene.arm_geoms)] = True
+    data = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, data, 0)
+    if capsules:
+        _cylinders_as_capsules(m, data, np.flatnonzero(~arm), scene.arm.plane_z)
+    # Collision bits: the body's geoms (bit 0 both ways) meet each other and everything
+    # else; the object and the obstacles (contype bit 0, no affinity) meet only the body.
+    solid = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+    m.geom_contype[arm] = m.geom_conaffinity[arm] = 1
+    m.geom_contype[solid & ~arm] = 1
+    m.geom_conaffinity[solid & ~arm] = 0
+    if not midphase:
+        # MuJoCo's bounding-volume pass inside a body pair drops geom pairs that are within
+        # the margin when several obstacles share the world body (too large clearances
+        # near obstacles), and with a capsule or two per body it costs more than it saves;
+        # without it every pair that the broad phase passes reaches the narrow phase.
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+    obj_adr = scene.object_qpos_adr
+    hand_ids = {m.body(b).id for b in HAND_BODIES}
+    hand = arm & np.isin(m.geom_bodyid, list(hand_ids))
+    obj = np.zeros(ng, dtype=bool)
+    obj[scene.object_geom] = True
+    # Pairs that count for hand-only checks: the hand against the object or itself (the
+    # collision bits already keep only pairs with a part of the body in them).
+    hand_obj = (hand[:, None] & (hand | obj)[None, :]) | ((hand | obj)[:, None] & hand[None, :])
+    hand_pairs = hand_obj
+    # The hand's checks run on their own copy, in which only the hand and the object take
+    # part in collisions: MuJoCo's collision bits select exactly ``hand_pairs`` (and its
+    # broad phase skips the rest of the body and the obstacles).
+    hm = copy.deepcopy(m)
+    others = ~(hand | obj)
+    hm.geom_contype[others] = hm.geom_conaffinity[others] = 0
+    hand_data = mujoco.MjData(hm)
+    hand_data.qpos[:] = data.qpos
+    hand_data.qpos[obj_adr + 4 : obj_adr + 6] = 0.0
+    # A precision grip: at the object only the distal phalanges come close; every other
+    # part of the hand keeps ``grip_clearance`` more (subtracted from its distances).
+    distal = np.isin(m.geom_bodyid, [m.body(b).id for b in PAD_BODIES])
+    extra = np.zeros((ng, ng))
+    others = hand & ~distal
+    extra[np.ix_(others, obj)] = grip_clearance
+    extra[np.ix_(obj, others)] = grip_clearance
+    # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
+    object_flat = (obj[:, None] | obj[None, :]).ravel()
+    arm_bodies = np.unique(m.geom_bodyid[arm])
+    # The chain's points beyond its joints: the tips and the pads (not the grasp site,
+    # a tool point in front of the palm).
+    arm_sites = np.array([m.site(n).id for n in _CHAIN_SITES])
+    return _Prepared(
+        m,
+        hm,
+        data.qpos.copy(),
+        hand_data.qpos.copy(),
+        hand_pairs,
+        extra,
+        object_flat,
+        arm_bodies,
+        arm_sites,
+    )
 
 
 def _cylinders_as_capsules(

@@ -39,11 +39,17 @@ class Constraint(ABC):
         name: shown in plans and errors.
         kind: ``"requirement"`` (values >= 0, 0 when satisfied) or ``"cost"``.
         expensive: evaluate lazily, one posture at a time (values must then be >= 0).
+        screens: a cheap level (a cost over joint angles) that :meth:`Hierarchy.select` may
+            compute first, over the whole batch, when every level above it is a requirement
+            or a lazy level that the bound meets exactly (value 0): a candidate worse than
+            the bound on it cannot beat the bound, so the levels above it are computed only
+            for the rest.  The choice is the same either way.
     """
 
     name: str = "constraint"
     kind: Kind = "requirement"
     expensive: bool = False
+    screens: bool = False
 
     @abstractmethod
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -57,6 +63,18 @@ class Constraint(ABC):
         them; the default evaluates the one row.
         """
         return float(self.evaluate(postures[index : index + 1])[0])
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        """The values of the candidates ``postures[rows]``, bit for bit those that
+        :meth:`evaluate` gives them within the whole batch ``postures`` (n, 9).
+
+        :meth:`Hierarchy.select` asks a cheap level only about the candidates still in the
+        running.  The default evaluates the whole batch; a level whose values do not depend
+        on the rest of the batch evaluates the rows alone.
+        """
+        return np.asarray(self.evaluate(postures), dtype=np.float64).reshape(len(postures))[rows]
 
     def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each value meets the constraint (costs are always met)."""
@@ -148,13 +166,24 @@ class Hierarchy:
         # differently); a level is skipped once no candidate can beat ``bound``.
         undecided = np.ones(n, dtype=bool)  # equal to the bound so far
         alive = np.arange(n)
+        screened: set[int] = set()
+        if bound is not None:
+            alive = self._screen(p, bound, values, screened)
+            if not len(alive):
+                rng.random(n)  # the tie-break draws, as if every candidate were ranked
+                return None
         for i, c in enumerate(self.constraints):
             if c.expensive:
                 col = np.zeros(len(alive))  # optimistic: a lazy level's values are >= 0
-            else:
+            elif i in screened:
+                col = values[alive, i]
+            elif len(alive) == n:
                 full = np.asarray(c.evaluate(p), dtype=np.float64).reshape(n)
                 values[:, i] = full
-                col = full[alive]
+                col = full
+            else:  # only the candidates still in the running (values as in the whole batch)
+                col = np.asarray(c.evaluate_rows(p, alive), dtype=np.float64).reshape(len(alive))
+                values[alive, i] = col
             if bound is not None:
                 und = undecided[alive]
                 greater = und & (col > bound[i])
@@ -222,6 +251,34 @@ class Hierarchy:
             self.expensive_calls += 1
             heapq.heappush(waiting, ((*optimistic[j].tolist(), float(tie[j])), j))
         return None
+
+    def _screen(
+        self,
+        postures: NDArray[np.float64],
+        bound: tuple[float, ...],
+        values: NDArray[np.float64],
+        screened: set[int],
+    ) -> NDArray[np.int64]:
+        """The candidates that the screening levels (:attr:`Constraint.screens`) leave able
+        to beat ``bound``; their values go into ``values`` and their indices into
+        ``screened``.
+
+        A candidate beats the bound only if it ties it on every level above the first one
+        that the bound does not meet exactly; so while every level above a screening level
+        is a requirement or a lazy level (values >= 0) at which the bound's value is 0, a
+        candidate whose screening value exceeds the bound's is out.
+        """
+        n = len(postures)
+        alive = np.arange(n)
+        for i, c in enumerate(self.constraints):
+            if c.screens and not c.expensive:
+                full = np.asarray(c.evaluate(postures), dtype=np.float64).reshape(n)
+                values[:, i] = full
+                screened.add(i)
+                alive = alive[full[alive] <= bound[i]]
+            if not (c.expensive or c.kind == "requirement") or bound[i] != 0.0:
+                break
+        return alive
 
 
 def _lex_argmin(cols: list[NDArray[np.float64]], keep: NDArray[np.int64]) -> int:

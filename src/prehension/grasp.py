@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
 from prehension.costs import displacement_deg, travel_cost
-from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm
+from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm, varying_joints
 from prehension.movement import main_fraction, via_offset
 
 #: Batches at least this large share their pads between levels (:func:`_batch_pads`).
@@ -38,19 +38,71 @@ def _batch_pads(
     """``arm.pads(postures)``, computed once for a large batch asked about again (same arm,
     equal contents; the values are those of the first call, bit for bit)."""
     if len(postures) < _MEMO_ROWS:
-        return arm.pads(postures)
-    memo = _PadsMemo
-    if (
-        memo.arm is arm
-        and memo.postures is not None
-        and memo.pads is not None
-        and memo.postures.shape == postures.shape
-        and np.array_equal(memo.postures, postures)
-    ):
-        return memo.pads
-    pads = arm.pads(postures)
-    memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+        pads = arm.pads(postures)
+    else:
+        memo = _PadsMemo
+        if (
+            memo.arm is arm
+            and memo.postures is not None
+            and memo.pads is not None
+            and memo.postures.shape == postures.shape
+            and np.array_equal(memo.postures, postures)
+        ):
+            pads = memo.pads
+        else:
+            pads = arm.pads(postures)
+            memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+    _RowsMemo.known_all(arm, postures, pads)
     return pads
+
+
+class _RowsMemo:
+    """The pads known so far of the rows of the last batch asked about row by row
+    (:func:`_rows_pads`): the levels of a selection ask about the same candidates (the
+    aperture, then the object's placement between the pads of the few that reach it)."""
+
+    arm: Arm | None = None
+    postures: NDArray[np.float64] | None = None
+    varying: NDArray[np.bool_] | None = None
+    index: NDArray[np.complex128] = np.zeros(0, dtype=np.complex128)
+    thumb: NDArray[np.complex128] = np.zeros(0, dtype=np.complex128)
+    known: NDArray[np.bool_] = np.zeros(0, dtype=bool)
+
+    @classmethod
+    def start(cls, arm: Arm, postures: NDArray[np.float64]) -> None:
+        cls.arm, cls.postures, cls.varying = arm, postures, varying_joints(postures)
+        cls.index = np.zeros(len(postures), dtype=np.complex128)
+        cls.thumb = np.zeros(len(postures), dtype=np.complex128)
+        cls.known = np.zeros(len(postures), dtype=bool)
+
+    @classmethod
+    def known_all(
+        cls,
+        arm: Arm,
+        postures: NDArray[np.float64],
+        pads: tuple[NDArray[np.complex128], NDArray[np.complex128]],
+    ) -> None:
+        cls.arm, cls.postures, cls.varying = arm, postures, None
+        cls.index, cls.thumb = pads
+        cls.known = np.ones(len(postures), dtype=bool)
+
+
+def _rows_pads(
+    arm: Arm, postures: NDArray[np.float64], rows: NDArray[np.int64]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """The pads of ``postures[rows]``, bit for bit those of ``arm.pads(postures)`` (the
+    batch's varying joints, :meth:`~prehension.model.Arm.pads`), computed for the rows
+    alone and kept for the batch (``postures`` is recognised by identity: a selection's
+    candidates, not changed while it runs)."""
+    memo = _RowsMemo
+    if memo.postures is not postures or memo.arm is not arm:
+        memo.start(arm, postures)
+    missing = rows[~memo.known[rows]]
+    if len(missing):
+        index, thumb = arm.pads(postures[missing], varying=memo.varying)
+        memo.index[missing], memo.thumb[missing] = index, thumb
+        memo.known[missing] = True
+    return memo.index[rows], memo.thumb[rows]
 
 
 class HandClear(Requirement):
@@ -85,10 +137,14 @@ class HandClear(Requirement):
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
 
     def _placements(
-        self, postures: NDArray[np.float64]
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Where the object goes for each posture: the pads' midpoint (n, 2) and a yaw (n,)."""
-        index, thumb = _batch_pads(self.arm, postures)
+        """Where the object goes for each posture (or each of ``rows``, as within the whole
+        batch): the pads' midpoint (n, 2) and a yaw (n,)."""
+        if rows is None:
+            index, thumb = _batch_pads(self.arm, postures)
+        else:
+            index, thumb = _rows_pads(self.arm, postures, rows)
         mid = 0.5 * (index + thumb)
         line = thumb - index
         yaw = np.angle(line) - self.axis
@@ -103,12 +159,9 @@ class HandClear(Requirement):
         return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
-        # The placements of a selection's candidates are computed once, in one batch.
-        if getattr(self, "_batch", None) is not postures:
-            self._batch = postures
-            self._batch_placements = self._placements(postures)
-        mid, yaw = self._batch_placements
-        return self._distance(postures[index], mid[index], float(yaw[index]))
+        # The placement of this candidate alone, as within the whole batch.
+        mid, yaw = self._placements(postures, np.array([index]))
+        return self._distance(postures[index], mid[0], float(yaw[0]))
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
@@ -149,7 +202,16 @@ class ApertureMatch(Requirement):
         return super().satisfied(values)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        index, thumb = _batch_pads(self.arm, postures)
+        return self._values(*_batch_pads(self.arm, postures))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*_rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
         excess = np.abs(index - thumb) - self.width
         return np.maximum(0.0, np.maximum(self.low - excess, excess - self.high))
 
@@ -179,9 +241,16 @@ class TravelCost(Cost):
         self.time = instructed_time
         self.name = name
 
+    screens = True
+
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         alpha = displacement_deg(postures[:, self.joints], self.start)
         return travel_cost(alpha, self.k, self.time)
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self.evaluate(postures[rows])  # each row's value is its own
 
 
 class BodyClear(Requirement):
@@ -249,7 +318,16 @@ class GraspOnTarget(Requirement):
         return super().satisfied(values)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        index, thumb = _batch_pads(self.arm, postures)
+        return self._values(*_batch_pads(self.arm, postures))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*_rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
         err = np.abs(0.5 * (index + thumb) - complex(self.centre[0], self.centre[1]))
         if self.direction is not None:
             # The pad line along the grasp axis (either pad on either face): its angle off
@@ -519,9 +597,16 @@ class ViaCost(Cost):
     ) -> None:
         self.start, self.k, self.time = np.asarray(start), np.asarray(expense), time
 
+    screens = True
+
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         alpha = displacement_deg(postures, self.start)
         return np.asarray(2.0 * travel_cost(alpha, self.k, self.time))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self.evaluate(postures[rows])  # each row's value is its own
 
 
 def _coarse_to_fine(n: int) -> np.ndarray:

@@ -137,6 +137,12 @@ class PlanarPoints:
             setattr(self, name, value)
 
 
+def varying_joints(postures: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which joints' angles differ within a batch of postures (n, 9) (:meth:`Arm.pads`)."""
+    flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
+    return np.asarray((flat != flat[0]).any(axis=0)) if len(flat) else np.zeros(9, dtype=bool)
+
+
 @dataclass(frozen=True)
 class Arm:
     """The compiled arm: limits, addresses and fast planar kinematics read off the MJCF.
@@ -323,7 +329,7 @@ class Arm:
         )
 
     def pads(
-        self, posture: NDArray[np.float64]
+        self, posture: NDArray[np.float64], varying: NDArray[np.bool_] | None = None
     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
         """The two pad points as complex numbers x + iy [m], each of shape (...).
 
@@ -332,6 +338,12 @@ class Arm:
         the pads of thousands of candidates that share some joint angles (the hand's search
         keeps the arm's, the arm's keeps the digits'): a joint whose angle is the same in the
         whole batch costs one complex exponential, not one per posture.
+
+        Args:
+            posture: postures [rad], shape (..., 9).
+            varying: which joints to treat as varying, shape (9,); default those whose angle
+                differs within the batch.  Rows of a larger batch, given that batch's
+                ``varying``, get its values bit for bit (:func:`varying_joints`).
         """
         q = np.asarray(posture, dtype=np.float64)
         o = self._complex_offsets
@@ -339,7 +351,8 @@ class Arm:
         if not len(flat):
             empty = np.zeros(q.shape[:-1], dtype=np.complex128)
             return empty, empty.copy()
-        varying = (flat != flat[0]).any(axis=0)
+        if varying is None:
+            varying = varying_joints(flat)
         turns = np.exp(1j * flat[:, varying]).T  # (varying joints, n)
         e: list[Any] = []
         k = 0

@@ -91,10 +91,25 @@ def shell(
     column = np.full(len(centre), len(groups), dtype=np.int64)
     for dim, group in enumerate(groups):
         column[group] = dim
-    padded = np.concatenate((offsets, np.zeros((len(offsets), 1), dtype=np.int64)), axis=1)
-    post = centre + padded[:, column] * np.where(column < len(groups), step, 0.0)
-    ok = np.all((post >= lower - 1e-12) & (post <= upper + 1e-12), axis=1)
-    return post[ok]
+    # A joint takes one of 2k + 1 angles on the shell, ``centre + offset * step`` (outside
+    # every group: ``centre + 0 * 0``): each joint's angles are computed once and the
+    # postures gathered from them, the same arithmetic on the same numbers as offsets times
+    # steps added to the centre.  The offsets within a joint's limits form an interval.
+    width = 2 * k + 1
+    factor = np.where(column < len(groups), step, 0.0)
+    angles = centre[:, None] + np.arange(-k, k + 1)[None, :] * factor[:, None]  # (9, 2k+1)
+    inside = (angles >= lower[:, None] - 1e-12) & (angles <= upper[:, None] + 1e-12)
+    padded = np.concatenate((offsets + k, np.full((len(offsets), 1), k)), axis=1)
+    index = padded[:, column]
+    if not inside.all():
+        if not inside.any(axis=1).all():
+            return np.zeros((0, len(centre)))
+        first = inside.argmax(axis=1)
+        last = width - 1 - inside[:, ::-1].argmax(axis=1)
+        index = index[((index >= first) & (index <= last)).all(axis=1)]
+    # (In C order, as the rest of the planner's arithmetic saw them: a row of a Fortran
+    # array is strided, and NumPy's dot products may round strided rows differently.)
+    return np.ascontiguousarray(angles.ravel()[index + np.arange(len(centre)) * width])
 
 
 @dataclass(frozen=True)
