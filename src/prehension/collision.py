@@ -150,7 +150,9 @@ class CollisionChecker:
         pairs that do not count, so the value is the smallest contact distance.
         """
         d = self._collide(posture)
-        return float(d.contact.dist.min()) if d.ncon else self.margin
+        # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
+        # kinematics here.)
+        return min(d.contact.dist.tolist()) if d.ncon else self.margin
 
     def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures

@@ -194,62 +194,66 @@ class Hierarchy:
                         rng.random(n)  # the tie-break draws, as if every candidate were ranked
                         return None
         tie = rng.random(n)
-        optimistic = np.where(np.isnan(values), 0.0, values)
-        cols = [optimistic[:, i] for i in range(levels)] + [tie]
         # Still equal to the bound on every level: the tie-break decides (its last entry).
         keep = alive if bound is None else alive[~undecided[alive] | (tie[alive] < bound[levels])]
         if keep.size == 0:
             return None
+        # The rest works on the kept candidates alone, in their order (ascending indices):
+        # ``opt`` holds their optimistic keys (a lazy level not yet computed counts as 0).
+        opt = values[keep]
+        opt[np.isnan(opt)] = 0.0
+        tk = tie[keep]
+        cols = [opt[:, i] for i in range(levels)] + [tk]
         # The best candidate by its optimistic key; when its lazy levels turn out as assumed
         # it is the answer and the rest need no order.
-        j = _lex_argmin(cols, keep)
-        key = (*optimistic[j].tolist(), float(tie[j]))
-        # How many lazy levels (in order) each candidate has had evaluated.
+        r = _lex_argmin(cols)
+        j = int(keep[r])
+        key = (*opt[r].tolist(), float(tk[r]))
+        # How many lazy levels (in order) each kept candidate has had evaluated.
         done: dict[int, int] = {}
         while True:
-            k = done.get(j, 0)
+            k = done.get(r, 0)
             if k == len(lazy):
                 full = values[j]
                 return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
             i = lazy[k]
             value = self.constraints[i].evaluate_at(p, j)
             values[j, i] = value
-            done[j] = k + 1
+            done[r] = k + 1
             self.expensive_calls += 1
             if value != 0.0:
                 break
         # Worse than assumed: the full optimistic order (with its first entry's key as it
         # was), and the first entry waits with its new key.
-        order = keep[np.lexsort([c[keep] for c in reversed(cols)])]
-        optimistic[j, i] = values[j, i]
+        order = np.lexsort(cols[::-1])
+        opt[r, i] = values[j, i]
         # Walk the candidates in optimistic order; a candidate whose lazy level turns out
         # worse than assumed waits in a small heap until it is the best again.
-        waiting: list[tuple[tuple[float, ...], int]] = [
-            ((*optimistic[j].tolist(), float(tie[j])), j)
-        ]
+        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
         pos = 1  # order[0] is the candidate just evaluated
         while pos < len(order) or waiting:
             if pos < len(order):
-                j = int(order[pos])
-                key = (*optimistic[j].tolist(), float(tie[j]))
+                r = int(order[pos])
+                key = (*opt[r].tolist(), float(tk[r]))
                 if waiting and waiting[0][0] < key:
-                    key, j = heapq.heappop(waiting)
+                    key, r = heapq.heappop(waiting)
                 else:
                     pos += 1
             else:
-                key, j = heapq.heappop(waiting)
+                key, r = heapq.heappop(waiting)
             if bound is not None and key >= bound:
                 return None
-            k = done.get(j, 0)
+            j = int(keep[r])
+            k = done.get(r, 0)
             if k == len(lazy):
                 full = values[j]
                 return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
             i = lazy[k]
             value = self.constraints[i].evaluate_at(p, j)
-            values[j, i] = optimistic[j, i] = value
-            done[j] = k + 1
+            values[j, i] = opt[r, i] = value
+            done[r] = k + 1
             self.expensive_calls += 1
-            heapq.heappush(waiting, ((*optimistic[j].tolist(), float(tie[j])), j))
+            heapq.heappush(waiting, ((*opt[r].tolist(), float(tk[r])), r))
         return None
 
     def _screen(
@@ -281,15 +285,15 @@ class Hierarchy:
         return alive
 
 
-def _lex_argmin(cols: list[NDArray[np.float64]], keep: NDArray[np.int64]) -> int:
-    """Index (among ``keep``) of the lexicographically smallest key, the first on a tie (as
-    a stable sort would put it)."""
-    idx = keep
-    for col in cols:
-        sub = col[idx]
-        idx = idx[sub == sub.min()]
+def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:
+    """Index of the lexicographically smallest key (columns ``cols``, most significant
+    first), the first on a tie (as a stable sort would put it)."""
+    idx = np.flatnonzero(cols[0] == cols[0].min())
+    for col in cols[1:]:
         if len(idx) == 1:
             break
+        sub = col[idx]
+        idx = idx[sub == sub.min()]
     return int(idx[0])
 
 

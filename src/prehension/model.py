@@ -369,10 +369,13 @@ class Arm:
             o["thumb0"] + e[3] * (o["t1"] + e[7] * (o["t2"] + e[8] * o["tpad"]))
         )
         shape = q.shape[:-1]
-        return (
-            np.broadcast_to(index, (len(flat),)).reshape(shape),
-            np.broadcast_to(thumb, (len(flat),)).reshape(shape),
-        )
+
+        def batch(point: Any) -> NDArray[np.complex128]:
+            if isinstance(point, np.ndarray):  # some joint of its chain varies
+                return point.reshape(shape)
+            return np.broadcast_to(point, (len(flat),)).reshape(shape)
+
+        return batch(index), batch(thumb)
 
     def aperture(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance between the two pad points [m] for postures of shape (..., 9)."""
