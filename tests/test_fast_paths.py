@@ -263,3 +263,20 @@ def test_cheap_levels_value_rows_as_within_the_whole_batch(fig11) -> None:
                 rows = np.sort(rng.choice(len(batch), size=size, replace=False))
                 # (A copy: a batch whose pads are all known already answers from them.)
                 assert _bits(c.evaluate_rows(batch.copy(), rows)) == _bits(whole[rows])
+
+
+def test_plans_made_in_threads_at_once_are_those_made_one_by_one(fig11) -> None:
+    """Threads share the scene's checker copies but not their scratch data nor the levels'
+    memos: the same plans, bit for bit, as one at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scene = fig11[0]
+
+    def plan(seed: int):
+        p = Planner(PlannerParams(), rng=np.random.default_rng(seed)).plan(scene)
+        return _bits(p.goal), _bits(p.via), p.postures_evaluated, p.collision_queries
+
+    alone = [plan(s) for s in range(4)]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(plan, [*range(4), *range(4)]))
+    assert together == alone + alone

@@ -91,8 +91,9 @@ class CollisionChecker:
         self.model, self.hand_model = prep.model, prep.hand_model
         # Scratch data: a pair left by a checker of the same setting that is gone, or new
         # (MuJoCo's allocation costs more than a whole goal search's retrieval).
-        pair = prep.spare.pop() if prep.spare else None
-        if pair is None:
+        try:
+            pair = prep.spare.pop()  # (atomic: threads never share a pair)
+        except IndexError:
             pair = (mujoco.MjData(prep.model), mujoco.MjData(prep.hand_model))
         self.data, self.hand_data = pair
         weakref.finalize(self, prep.spare.append, pair)

@@ -8,6 +8,7 @@ use the article's planar forward kinematics (equation 2, :meth:`prehension.model
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -27,9 +28,53 @@ class _PadsMemo:
     """The pads of the last large batch: a shell's candidates are judged by two levels that
     both need them (the aperture and the object's placement between the pads)."""
 
-    arm: Arm | None = None
-    postures: NDArray[np.float64] | None = None
-    pads: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None
+    def __init__(self) -> None:
+        self.arm: Arm | None = None
+        self.postures: NDArray[np.float64] | None = None
+        self.pads: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None
+
+
+class _RowsMemo:
+    """The pads known so far of the rows of the last batch asked about
+    (:func:`_rows_pads`): the levels of a selection ask about the same candidates (the
+    aperture, then the object's placement between the pads of the few that reach it)."""
+
+    def __init__(self) -> None:
+        self.arm: Arm | None = None
+        self.postures: NDArray[np.float64] | None = None
+        self.varying: NDArray[np.bool_] | None = None
+        self.index = np.zeros(0, dtype=np.complex128)
+        self.thumb = np.zeros(0, dtype=np.complex128)
+        self.known = np.zeros(0, dtype=bool)
+
+    def start(self, arm: Arm, postures: NDArray[np.float64]) -> None:
+        """A new batch, none of its rows known."""
+        self.arm, self.postures, self.varying = arm, postures, varying_joints(postures)
+        self.index = np.zeros(len(postures), dtype=np.complex128)
+        self.thumb = np.zeros(len(postures), dtype=np.complex128)
+        self.known = np.zeros(len(postures), dtype=bool)
+
+    def known_all(
+        self,
+        arm: Arm,
+        postures: NDArray[np.float64],
+        pads: tuple[NDArray[np.complex128], NDArray[np.complex128]],
+    ) -> None:
+        """A batch whose pads were all computed."""
+        self.arm, self.postures, self.varying = arm, postures, None
+        self.index, self.thumb = pads
+        self.known = np.ones(len(postures), dtype=bool)
+
+
+class _Memos(threading.local):
+    """Each thread's memos (threads plan independently)."""
+
+    def __init__(self) -> None:
+        self.pads = _PadsMemo()
+        self.rows = _RowsMemo()
+
+
+_MEMOS = _Memos()
 
 
 def _batch_pads(
@@ -40,7 +85,7 @@ def _batch_pads(
     if len(postures) < _MEMO_ROWS:
         pads = arm.pads(postures)
     else:
-        memo = _PadsMemo
+        memo = _MEMOS.pads
         if (
             memo.arm is arm
             and memo.postures is not None
@@ -52,39 +97,8 @@ def _batch_pads(
         else:
             pads = arm.pads(postures)
             memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
-    _RowsMemo.known_all(arm, postures, pads)
+    _MEMOS.rows.known_all(arm, postures, pads)
     return pads
-
-
-class _RowsMemo:
-    """The pads known so far of the rows of the last batch asked about row by row
-    (:func:`_rows_pads`): the levels of a selection ask about the same candidates (the
-    aperture, then the object's placement between the pads of the few that reach it)."""
-
-    arm: Arm | None = None
-    postures: NDArray[np.float64] | None = None
-    varying: NDArray[np.bool_] | None = None
-    index: NDArray[np.complex128] = np.zeros(0, dtype=np.complex128)
-    thumb: NDArray[np.complex128] = np.zeros(0, dtype=np.complex128)
-    known: NDArray[np.bool_] = np.zeros(0, dtype=bool)
-
-    @classmethod
-    def start(cls, arm: Arm, postures: NDArray[np.float64]) -> None:
-        cls.arm, cls.postures, cls.varying = arm, postures, varying_joints(postures)
-        cls.index = np.zeros(len(postures), dtype=np.complex128)
-        cls.thumb = np.zeros(len(postures), dtype=np.complex128)
-        cls.known = np.zeros(len(postures), dtype=bool)
-
-    @classmethod
-    def known_all(
-        cls,
-        arm: Arm,
-        postures: NDArray[np.float64],
-        pads: tuple[NDArray[np.complex128], NDArray[np.complex128]],
-    ) -> None:
-        cls.arm, cls.postures, cls.varying = arm, postures, None
-        cls.index, cls.thumb = pads
-        cls.known = np.ones(len(postures), dtype=bool)
 
 
 def _rows_pads(
@@ -94,7 +108,7 @@ def _rows_pads(
     batch's varying joints, :meth:`~prehension.model.Arm.pads`), computed for the rows
     alone and kept for the batch (``postures`` is recognised by identity: a selection's
     candidates, not changed while it runs)."""
-    memo = _RowsMemo
+    memo = _MEMOS.rows
     if memo.postures is not postures or memo.arm is not arm:
         memo.start(arm, postures)
     missing = rows[~memo.known[rows]]
