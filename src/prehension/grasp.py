@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,10 @@ from prehension.movement import main_fraction, via_offset
 
 #: Batches at least this large share their pads between levels (:func:`_batch_pads`).
 _MEMO_ROWS = 32
+
+#: Lazy hand checks of a batch that place the object for their candidate alone; later ones
+#: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
+_ROWS_ALONE = 8
 
 
 class _PadsMemo:
@@ -149,6 +154,8 @@ class HandClear(Requirement):
         self.axis = object_axis
         self.clearance = clearance
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
+        # The batch last asked about, how often, and its placements once computed for all.
+        self._batch: list[Any] | None = None
 
     def _placements(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
@@ -173,7 +180,18 @@ class HandClear(Requirement):
         return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
-        # The placement of this candidate alone, as within the whole batch.
+        # The placement of this candidate alone, as within the whole batch; once a batch has
+        # been asked about more than a few times (a wide object: many hands touch it), the
+        # placements of all its candidates at once.
+        batch = self._batch
+        if batch is None or batch[0] is not postures:
+            batch = self._batch = [postures, 0, None]
+        batch[1] += 1
+        if batch[2] is None and batch[1] > _ROWS_ALONE:
+            batch[2] = self._placements(postures, np.arange(len(postures)))
+        if batch[2] is not None:
+            mid, yaw = batch[2]
+            return self._distance(postures[index], mid[index], float(yaw[index]))
         mid, yaw = self._placements(postures, np.array([index]))
         return self._distance(postures[index], mid[0], float(yaw[0]))
 
