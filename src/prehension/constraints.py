@@ -39,11 +39,17 @@ class Constraint(ABC):
         name: shown in plans and errors.
         kind: ``"requirement"`` (values >= 0, 0 when satisfied) or ``"cost"``.
         expensive: evaluate lazily, one posture at a time (values must then be >= 0).
+        screens: a cheap level (a cost over joint angles) that :meth:`Hierarchy.select` may
+            compute first, over the whole batch, when every level above it is a requirement
+            or a lazy level that the bound meets exactly (value 0): a candidate worse than
+            the bound on it cannot beat the bound, so the levels above it are computed only
+            for the rest.  The choice is the same either way.
     """
 
     name: str = "constraint"
     kind: Kind = "requirement"
     expensive: bool = False
+    screens: bool = False
 
     @abstractmethod
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -57,6 +63,18 @@ class Constraint(ABC):
         them; the default evaluates the one row.
         """
         return float(self.evaluate(postures[index : index + 1])[0])
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        """The values of the candidates ``postures[rows]``, bit for bit those that
+        :meth:`evaluate` gives them within the whole batch ``postures`` (n, 9).
+
+        :meth:`Hierarchy.select` asks a cheap level only about the candidates still in the
+        running.  The default evaluates the whole batch; a level whose values do not depend
+        on the rest of the batch evaluates the rows alone.
+        """
+        return np.asarray(self.evaluate(postures), dtype=np.float64).reshape(len(postures))[rows]
 
     def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each value meets the constraint (costs are always met)."""
@@ -148,13 +166,24 @@ class Hierarchy:
         # differently); a level is skipped once no candidate can beat ``bound``.
         undecided = np.ones(n, dtype=bool)  # equal to the bound so far
         alive = np.arange(n)
+        screened: set[int] = set()
+        if bound is not None:
+            alive = self._screen(p, bound, values, screened)
+            if not len(alive):
+                rng.random(n)  # the tie-break draws, as if every candidate were ranked
+                return None
         for i, c in enumerate(self.constraints):
             if c.expensive:
                 col = np.zeros(len(alive))  # optimistic: a lazy level's values are >= 0
-            else:
+            elif i in screened:
+                col = values[alive, i]
+            elif len(alive) == n:
                 full = np.asarray(c.evaluate(p), dtype=np.float64).reshape(n)
                 values[:, i] = full
-                col = full[alive]
+                col = full
+            else:  # only the candidates still in the running (values as in the whole batch)
+                col = np.asarray(c.evaluate_rows(p, alive), dtype=np.float64).reshape(len(alive))
+                values[alive, i] = col
             if bound is not None:
                 und = undecided[alive]
                 greater = und & (col > bound[i])
@@ -165,74 +194,106 @@ class Hierarchy:
                         rng.random(n)  # the tie-break draws, as if every candidate were ranked
                         return None
         tie = rng.random(n)
-        optimistic = np.where(np.isnan(values), 0.0, values)
-        cols = [optimistic[:, i] for i in range(levels)] + [tie]
         # Still equal to the bound on every level: the tie-break decides (its last entry).
         keep = alive if bound is None else alive[~undecided[alive] | (tie[alive] < bound[levels])]
         if keep.size == 0:
             return None
+        # The rest works on the kept candidates alone, in their order (ascending indices):
+        # ``opt`` holds their optimistic keys (a lazy level not yet computed counts as 0).
+        opt = values[keep]
+        opt[np.isnan(opt)] = 0.0
+        tk = tie[keep]
+        cols = [opt[:, i] for i in range(levels)] + [tk]
         # The best candidate by its optimistic key; when its lazy levels turn out as assumed
         # it is the answer and the rest need no order.
-        j = _lex_argmin(cols, keep)
-        key = (*optimistic[j].tolist(), float(tie[j]))
-        # How many lazy levels (in order) each candidate has had evaluated.
+        r = _lex_argmin(cols)
+        j = int(keep[r])
+        key = (*opt[r].tolist(), float(tk[r]))
+        # How many lazy levels (in order) each kept candidate has had evaluated.
         done: dict[int, int] = {}
         while True:
-            k = done.get(j, 0)
+            k = done.get(r, 0)
             if k == len(lazy):
                 full = values[j]
                 return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
             i = lazy[k]
             value = self.constraints[i].evaluate_at(p, j)
             values[j, i] = value
-            done[j] = k + 1
+            done[r] = k + 1
             self.expensive_calls += 1
             if value != 0.0:
                 break
         # Worse than assumed: the full optimistic order (with its first entry's key as it
         # was), and the first entry waits with its new key.
-        order = keep[np.lexsort([c[keep] for c in reversed(cols)])]
-        optimistic[j, i] = values[j, i]
+        order = np.lexsort(cols[::-1])
+        opt[r, i] = values[j, i]
         # Walk the candidates in optimistic order; a candidate whose lazy level turns out
         # worse than assumed waits in a small heap until it is the best again.
-        waiting: list[tuple[tuple[float, ...], int]] = [
-            ((*optimistic[j].tolist(), float(tie[j])), j)
-        ]
+        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
         pos = 1  # order[0] is the candidate just evaluated
         while pos < len(order) or waiting:
             if pos < len(order):
-                j = int(order[pos])
-                key = (*optimistic[j].tolist(), float(tie[j]))
+                r = int(order[pos])
+                key = (*opt[r].tolist(), float(tk[r]))
                 if waiting and waiting[0][0] < key:
-                    key, j = heapq.heappop(waiting)
+                    key, r = heapq.heappop(waiting)
                 else:
                     pos += 1
             else:
-                key, j = heapq.heappop(waiting)
+                key, r = heapq.heappop(waiting)
             if bound is not None and key >= bound:
                 return None
-            k = done.get(j, 0)
+            j = int(keep[r])
+            k = done.get(r, 0)
             if k == len(lazy):
                 full = values[j]
                 return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
             i = lazy[k]
             value = self.constraints[i].evaluate_at(p, j)
-            values[j, i] = optimistic[j, i] = value
-            done[j] = k + 1
+            values[j, i] = opt[r, i] = value
+            done[r] = k + 1
             self.expensive_calls += 1
-            heapq.heappush(waiting, ((*optimistic[j].tolist(), float(tie[j])), j))
+            heapq.heappush(waiting, ((*opt[r].tolist(), float(tk[r])), r))
         return None
 
+    def _screen(
+        self,
+        postures: NDArray[np.float64],
+        bound: tuple[float, ...],
+        values: NDArray[np.float64],
+        screened: set[int],
+    ) -> NDArray[np.int64]:
+        """The candidates that the screening levels (:attr:`Constraint.screens`) leave able
+        to beat ``bound``; their values go into ``values`` and their indices into
+        ``screened``.
 
-def _lex_argmin(cols: list[NDArray[np.float64]], keep: NDArray[np.int64]) -> int:
-    """Index (among ``keep``) of the lexicographically smallest key, the first on a tie (as
-    a stable sort would put it)."""
-    idx = keep
-    for col in cols:
-        sub = col[idx]
-        idx = idx[sub == sub.min()]
+        A candidate beats the bound only if it ties it on every level above the first one
+        that the bound does not meet exactly; so while every level above a screening level
+        is a requirement or a lazy level (values >= 0) at which the bound's value is 0, a
+        candidate whose screening value exceeds the bound's is out.
+        """
+        n = len(postures)
+        alive = np.arange(n)
+        for i, c in enumerate(self.constraints):
+            if c.screens and not c.expensive:
+                full = np.asarray(c.evaluate(postures), dtype=np.float64).reshape(n)
+                values[:, i] = full
+                screened.add(i)
+                alive = alive[full[alive] <= bound[i]]
+            if not (c.expensive or c.kind == "requirement") or bound[i] != 0.0:
+                break
+        return alive
+
+
+def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:
+    """Index of the lexicographically smallest key (columns ``cols``, most significant
+    first), the first on a tie (as a stable sort would put it)."""
+    idx = np.flatnonzero(cols[0] == cols[0].min())
+    for col in cols[1:]:
         if len(idx) == 1:
             break
+        sub = col[idx]
+        idx = idx[sub == sub.min()]
     return int(idx[0])
 
 

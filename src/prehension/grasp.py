@@ -8,7 +8,9 @@ use the article's planar forward kinematics (equation 2, :meth:`prehension.model
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,20 +18,68 @@ from numpy.typing import NDArray
 from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
 from prehension.costs import displacement_deg, travel_cost
-from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm
+from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm, varying_joints
 from prehension.movement import main_fraction, via_offset
 
 #: Batches at least this large share their pads between levels (:func:`_batch_pads`).
 _MEMO_ROWS = 32
+
+#: Lazy hand checks of a batch that place the object for their candidate alone; later ones
+#: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
+_ROWS_ALONE = 8
 
 
 class _PadsMemo:
     """The pads of the last large batch: a shell's candidates are judged by two levels that
     both need them (the aperture and the object's placement between the pads)."""
 
-    arm: Arm | None = None
-    postures: NDArray[np.float64] | None = None
-    pads: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None
+    def __init__(self) -> None:
+        self.arm: Arm | None = None
+        self.postures: NDArray[np.float64] | None = None
+        self.pads: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None
+
+
+class _RowsMemo:
+    """The pads known so far of the rows of the last batch asked about
+    (:func:`_rows_pads`): the levels of a selection ask about the same candidates (the
+    aperture, then the object's placement between the pads of the few that reach it)."""
+
+    def __init__(self) -> None:
+        self.arm: Arm | None = None
+        self.postures: NDArray[np.float64] | None = None
+        self.varying: NDArray[np.bool_] | None = None
+        self.index = np.zeros(0, dtype=np.complex128)
+        self.thumb = np.zeros(0, dtype=np.complex128)
+        self.known = np.zeros(0, dtype=bool)
+
+    def start(self, arm: Arm, postures: NDArray[np.float64]) -> None:
+        """A new batch, none of its rows known."""
+        self.arm, self.postures, self.varying = arm, postures, varying_joints(postures)
+        self.index = np.zeros(len(postures), dtype=np.complex128)
+        self.thumb = np.zeros(len(postures), dtype=np.complex128)
+        self.known = np.zeros(len(postures), dtype=bool)
+
+    def known_all(
+        self,
+        arm: Arm,
+        postures: NDArray[np.float64],
+        pads: tuple[NDArray[np.complex128], NDArray[np.complex128]],
+    ) -> None:
+        """A batch whose pads were all computed."""
+        self.arm, self.postures, self.varying = arm, postures, None
+        self.index, self.thumb = pads
+        self.known = np.ones(len(postures), dtype=bool)
+
+
+class _Memos(threading.local):
+    """Each thread's memos (threads plan independently)."""
+
+    def __init__(self) -> None:
+        self.pads = _PadsMemo()
+        self.rows = _RowsMemo()
+
+
+_MEMOS = _Memos()
 
 
 def _batch_pads(
@@ -38,19 +88,40 @@ def _batch_pads(
     """``arm.pads(postures)``, computed once for a large batch asked about again (same arm,
     equal contents; the values are those of the first call, bit for bit)."""
     if len(postures) < _MEMO_ROWS:
-        return arm.pads(postures)
-    memo = _PadsMemo
-    if (
-        memo.arm is arm
-        and memo.postures is not None
-        and memo.pads is not None
-        and memo.postures.shape == postures.shape
-        and np.array_equal(memo.postures, postures)
-    ):
-        return memo.pads
-    pads = arm.pads(postures)
-    memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+        pads = arm.pads(postures)
+    else:
+        memo = _MEMOS.pads
+        if (
+            memo.arm is arm
+            and memo.postures is not None
+            and memo.pads is not None
+            and memo.postures.shape == postures.shape
+            and np.array_equal(memo.postures, postures)
+        ):
+            pads = memo.pads
+        else:
+            pads = arm.pads(postures)
+            memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+    _MEMOS.rows.known_all(arm, postures, pads)
     return pads
+
+
+def _rows_pads(
+    arm: Arm, postures: NDArray[np.float64], rows: NDArray[np.int64]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """The pads of ``postures[rows]``, bit for bit those of ``arm.pads(postures)`` (the
+    batch's varying joints, :meth:`~prehension.model.Arm.pads`), computed for the rows
+    alone and kept for the batch (``postures`` is recognised by identity: a selection's
+    candidates, not changed while it runs)."""
+    memo = _MEMOS.rows
+    if memo.postures is not postures or memo.arm is not arm:
+        memo.start(arm, postures)
+    missing = rows[~memo.known[rows]]
+    if len(missing):
+        index, thumb = arm.pads(postures[missing], varying=memo.varying)
+        memo.index[missing], memo.thumb[missing] = index, thumb
+        memo.known[missing] = True
+    return memo.index[rows], memo.thumb[rows]
 
 
 class HandClear(Requirement):
@@ -83,12 +154,18 @@ class HandClear(Requirement):
         self.axis = object_axis
         self.clearance = clearance
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
+        # The batch last asked about, how often, and its placements once computed for all.
+        self._batch: list[Any] | None = None
 
     def _placements(
-        self, postures: NDArray[np.float64]
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Where the object goes for each posture: the pads' midpoint (n, 2) and a yaw (n,)."""
-        index, thumb = _batch_pads(self.arm, postures)
+        """Where the object goes for each posture (or each of ``rows``, as within the whole
+        batch): the pads' midpoint (n, 2) and a yaw (n,)."""
+        if rows is None:
+            index, thumb = _batch_pads(self.arm, postures)
+        else:
+            index, thumb = _rows_pads(self.arm, postures, rows)
         mid = 0.5 * (index + thumb)
         line = thumb - index
         yaw = np.angle(line) - self.axis
@@ -103,12 +180,20 @@ class HandClear(Requirement):
         return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
-        # The placements of a selection's candidates are computed once, in one batch.
-        if getattr(self, "_batch", None) is not postures:
-            self._batch = postures
-            self._batch_placements = self._placements(postures)
-        mid, yaw = self._batch_placements
-        return self._distance(postures[index], mid[index], float(yaw[index]))
+        # The placement of this candidate alone, as within the whole batch; once a batch has
+        # been asked about more than a few times (a wide object: many hands touch it), the
+        # placements of all its candidates at once.
+        batch = self._batch
+        if batch is None or batch[0] is not postures:
+            batch = self._batch = [postures, 0, None]
+        batch[1] += 1
+        if batch[2] is None and batch[1] > _ROWS_ALONE:
+            batch[2] = self._placements(postures, np.arange(len(postures)))
+        if batch[2] is not None:
+            mid, yaw = batch[2]
+            return self._distance(postures[index], mid[index], float(yaw[index]))
+        mid, yaw = self._placements(postures, np.array([index]))
+        return self._distance(postures[index], mid[0], float(yaw[0]))
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
@@ -149,7 +234,16 @@ class ApertureMatch(Requirement):
         return super().satisfied(values)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        index, thumb = _batch_pads(self.arm, postures)
+        return self._values(*_batch_pads(self.arm, postures))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*_rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
         excess = np.abs(index - thumb) - self.width
         return np.maximum(0.0, np.maximum(self.low - excess, excess - self.high))
 
@@ -179,9 +273,16 @@ class TravelCost(Cost):
         self.time = instructed_time
         self.name = name
 
+    screens = True
+
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         alpha = displacement_deg(postures[:, self.joints], self.start)
         return travel_cost(alpha, self.k, self.time)
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self.evaluate(postures[rows])  # each row's value is its own
 
 
 class BodyClear(Requirement):
@@ -249,7 +350,16 @@ class GraspOnTarget(Requirement):
         return super().satisfied(values)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        index, thumb = _batch_pads(self.arm, postures)
+        return self._values(*_batch_pads(self.arm, postures))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*_rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
         err = np.abs(0.5 * (index + thumb) - complex(self.centre[0], self.centre[1]))
         if self.direction is not None:
             # The pad line along the grasp axis (either pad on either face): its angle off
@@ -519,9 +629,16 @@ class ViaCost(Cost):
     ) -> None:
         self.start, self.k, self.time = np.asarray(start), np.asarray(expense), time
 
+    screens = True
+
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         alpha = displacement_deg(postures, self.start)
         return np.asarray(2.0 * travel_cost(alpha, self.k, self.time))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self.evaluate(postures[rows])  # each row's value is its own
 
 
 def _coarse_to_fine(n: int) -> np.ndarray:
