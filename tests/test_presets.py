@@ -203,5 +203,11 @@ def test_every_reading_runs_and_changes_what_it_names(tmp_path: Path) -> None:
     table = readings_markdown(tmp_path / "readings.json")
     assert table.count("\n| ") >= len(READINGS) + 1
     sweep = data["via_search"]["rows"]
-    assert {r["parameter"] for r in sweep} == {"via_shell_budget", "via_grain"}
+    assert {r["parameter"] for r in sweep} == {
+        "via_until_clear",
+        "shell_in_range",
+        "via_shell_budget",
+        "via_grain",
+    }
+
     assert all(0.0 <= r["fig4"] <= 1.0 and 0.0 <= r["obstacle"] <= 1.0 for r in sweep)

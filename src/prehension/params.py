@@ -44,6 +44,8 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "moment_halvings": 0,
     "min_moments": 1,
     "cascade_segments": 1,
+    "via_until_clear": True,
+    "shell_in_range": True,
 }
 
 
@@ -128,6 +130,17 @@ class PlannerParams:
             grasp as well as of the obstacles (both presets); ``False`` checks the obstacles
             and the body itself only, as constraint 4's wording names obstacles alone, and
             leaves the object at the goal to constraint 1 (the hand) and to the movement check.
+        via_until_clear: when no via posture makes the movement clear by the via deadline,
+            the movement is withheld and the via search goes on with the deadline raised by
+            one shell at a time (the article's rule after no acceptable posture) until a
+            movement is clear or the deadline reaches g; the next trial's via deadline then
+            follows from the one reached.  ``False`` stops at the deadline (the plan is then
+            infeasible, or ``via_rounds`` re-centres the search).
+        shell_in_range: a sampled shell (more postures than ``shell_budget`` or
+            ``via_shell_budget``) draws its samples among the shell's postures within the
+            joint ranges (the article evaluates every possible posture of a shell); ``False``
+            draws from the whole lattice shell and drops the draws outside the ranges, so that
+            far shells, mostly outside, get few candidates.
     """
 
     grain: float = 0.01
@@ -159,6 +172,8 @@ class PlannerParams:
     min_moments: int = MIN_MOMENTS
     cascade_segments: int = 3
     goal_object_clear: bool = True
+    via_until_clear: bool = False
+    shell_in_range: bool = False
 
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
@@ -199,6 +214,8 @@ class PlannerParams:
             "via_repelled",
             "via_digits",
             "goal_object_clear",
+            "via_until_clear",
+            "shell_in_range",
         ):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise v.InvalidInputError(

@@ -365,6 +365,7 @@ class Planner:
                 p.shell_budget,
                 p.coupled,
                 retrieved=retrieved,
+                in_range=p.shell_in_range,
             )
 
         hand_out = hand_search(retrieve(hand, cands, self.rng), retrieved=len(cands))
@@ -420,6 +421,7 @@ class Planner:
             p.shell_budget,
             False,
             retrieved=len(cands),
+            in_range=p.shell_in_range,
         )
         goal_choice = arm_out.choice
         goal = goal_choice.posture.copy()
@@ -640,6 +642,8 @@ class Planner:
                 p.via_shell_budget,
                 p.coupled,
                 retrieved=retrieved,
+                extend_to=p.g if p.via_until_clear else 0,
+                in_range=p.shell_in_range,
             )
 
         out = run(retrieve(via_h, vcands, self.rng), retrieved=len(vcands))

@@ -11,7 +11,11 @@ a shell with at most ``budget`` postures is enumerated; a larger one is sampled 
 ``budget`` draws, each choosing one moving dimension and a sign uniformly to sit on the shell's
 face (offset exactly +-k) and every other dimension uniformly in [-k, k].  Draws are lattice
 postures, so duplicates are possible and counted; postures outside the joint limits are
-dropped.  With coupling, index proximal+distal and thumb proximal+distal share one offset.
+dropped.  With ``in_range`` the draws come from the shell's postures within the joint limits
+only (:func:`in_range_offsets`): far shells, most of whose lattice points lie outside the
+ranges, then still get ``budget`` possible postures, as an enumeration of the shell's
+possible postures would evaluate them all.  With coupling, index proximal+distal and thumb
+proximal+distal share one offset.
 """
 
 from __future__ import annotations
@@ -74,6 +78,37 @@ def _enumerated_shell(k: int, n: int) -> NDArray[np.int64]:
     return out
 
 
+def in_range_offsets(
+    k: int,
+    low: NDArray[np.int64],
+    high: NDArray[np.int64],
+    budget: int,
+    rng: np.random.Generator,
+) -> NDArray[np.int64]:
+    """Integer offsets of shell ``k`` within the box ``[low, high]`` per dimension (the steps
+    that keep each joint in its range), shape (m, n): all of them when they are at most
+    ``budget``, else ``budget`` draws (each dimension uniform within its bounds, then one
+    dimension that can reach the face set to +-k, face and sign uniform among those that can).
+    """
+    lo, hi = np.maximum(low, -k), np.minimum(high, k)
+    n = len(lo)
+    if k == 0 or np.any(hi < lo):
+        return np.zeros((1 if k == 0 else 0, n), dtype=np.int64)
+    faces = np.concatenate((2 * np.flatnonzero(lo == -k), 2 * np.flatnonzero(hi == k) + 1))
+    if faces.size == 0:
+        return np.zeros((0, n), dtype=np.int64)
+    sizes = hi - lo + 1
+    inner = np.maximum(0, np.minimum(hi, k - 1) - np.maximum(lo, 1 - k) + 1)
+    if float(np.prod(sizes.astype(np.float64)) - np.prod(inner.astype(np.float64))) <= budget:
+        axes = [np.arange(a, b + 1) for a, b in zip(lo.tolist(), hi.tolist())]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+        return np.asarray(grid[np.abs(grid).max(axis=1) == k], dtype=np.int64)
+    out = lo + np.floor(rng.random((budget, n)) * sizes).astype(np.int64)
+    face = faces[rng.integers(0, faces.size, size=budget)]
+    out[np.arange(budget), face // 2] = np.where(face % 2 == 1, k, -k)
+    return np.minimum(np.maximum(out, lo), hi)
+
+
 def shell(
     centre: NDArray[np.float64],
     k: int,
@@ -83,9 +118,17 @@ def shell(
     upper: NDArray[np.float64],
     budget: int,
     rng: np.random.Generator,
+    in_range: bool = False,
+    bounds: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> NDArray[np.float64]:
-    """Postures of shell ``k`` around ``centre`` within the joint limits, shape (m, 9)."""
-    offsets = shell_offsets(k, len(groups), budget, rng)
+    """Postures of shell ``k`` around ``centre`` within the joint limits, shape (m, 9);
+    ``in_range`` samples among those within the limits only (see the module's note), with
+    ``bounds`` the :func:`step_bounds` of ``centre`` where already known."""
+    if in_range:
+        low, high = bounds or step_bounds(centre, groups, step, lower, upper)
+        offsets = in_range_offsets(k, low, high, budget, rng)
+    else:
+        offsets = shell_offsets(k, len(groups), budget, rng)
     # Each joint's column of offsets (its group's), times its step; joints outside every
     # group keep the centre's angle (column of zeros).
     column = np.full(len(centre), len(groups), dtype=np.int64)
@@ -95,6 +138,26 @@ def shell(
     post = centre + padded[:, column] * np.where(column < len(groups), step, 0.0)
     ok = np.all((post >= lower - 1e-12) & (post <= upper + 1e-12), axis=1)
     return post[ok]
+
+
+def step_bounds(
+    centre: NDArray[np.float64],
+    groups: list[list[int]],
+    step: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The fewest and most lattice steps from ``centre`` that keep every joint of each
+    group within its range, shape (groups,) each."""
+    low = np.array(
+        [np.ceil(((lower[g] - centre[g]) / step[g]).max() - 1e-9) for g in groups],
+        dtype=np.int64,
+    )
+    high = np.array(
+        [np.floor(((upper[g] - centre[g]) / step[g]).min() + 1e-9) for g in groups],
+        dtype=np.int64,
+    )
+    return low, high
 
 
 @dataclass(frozen=True)
@@ -136,6 +199,8 @@ def diffuse(
     budget: int,
     coupled: bool = False,
     retrieved: int = 0,
+    extend_to: int = 0,
+    in_range: bool = False,
 ) -> SearchOutcome:
     """Diffusion 'til a deadline around the most promising posture ``start``.
 
@@ -150,16 +215,24 @@ def diffuse(
         budget: most postures evaluated per shell.
         coupled: couple index and thumb proximal+distal joints.
         retrieved: how many postures retrieval already evaluated (added to the count).
+        extend_to: when nothing acceptable is found by ``deadline``, go on shell by shell up
+            to this shell until something is (the deadline raised by one each time); the
+            outcome's ``deadline`` is then the last shell visited.  0: stop at ``deadline``.
+        in_range: sample each shell among its postures within the joint limits
+            (:func:`shell`).
     """
     groups = lattice_dims(active, coupled)
     best, found, evaluated = start, 0, retrieved
-    for k in range(1, deadline + 1):
-        cands = shell(start.posture, k, groups, step, lower, upper, budget, rng)
+    bounds = step_bounds(start.posture, groups, step, lower, upper) if in_range else None
+    k = 0
+    while k < deadline or (k < extend_to and not best.acceptable):
+        k += 1
+        cands = shell(start.posture, k, groups, step, lower, upper, budget, rng, in_range, bounds)
         evaluated += len(cands)
         better = hierarchy.select(cands, rng, bound=best.key)
         if better is not None:
             best, found = better, k
-    return SearchOutcome(best, found, evaluated, deadline)
+    return SearchOutcome(best, found, evaluated, max(deadline, k))
 
 
 def next_deadline(deadline: int, found_shell: int, acceptable: bool, g: int) -> int:

@@ -1,10 +1,12 @@
 """Why the article preset's movements are often not clear: sweeps of the via search.
 
 Under the article preset the via search steps on the goal's lattice (1 % of each joint's
-range at grain .01) for at most the deadline's 15 shells.  The article evaluates every
-posture of a shell; a 9-joint shell holds up to 31^9 postures, so both presets sample
-``via_shell_budget`` (64) of them.  A detour around the object behind the hand, or around
-an obstacle, needs via offsets of 10-40 % of a joint's range.  :func:`run_via_lattice_sweep`
+range at grain .01), from the deadline's 15 shells on until a movement is clear
+(``via_until_clear``).  The article evaluates every posture of a shell; a 9-joint shell holds
+up to 31^9 postures, so both presets sample ``via_shell_budget`` (64) of them, the article
+preset among the shell's postures within the joint ranges (``shell_in_range``).  A detour
+around the object behind the hand, or around an obstacle, needs via offsets of 10-40 % of a
+joint's range.  :func:`run_via_lattice_sweep`
 plans the Fig. 4 grasp and the Figs. 10-11 obstacle grasp with fresh planners over several
 seeds, one via-search parameter at a time changed from the article preset, and records the
 fraction with a clear movement.
@@ -21,6 +23,8 @@ from prehension.reproduction.fits import _fmt
 
 #: The via-search parameters swept and their values (the article preset's first).
 SWEEPS: dict[str, tuple[Any, ...]] = {
+    "via_until_clear": (True, False),
+    "shell_in_range": (True, False),
     "via_shell_budget": (64, 256, 1024),
     "via_grain": (None, 0.03, 0.05),
 }
@@ -70,11 +74,16 @@ def via_lattice_markdown(data: dict[str, Any]) -> str:
         f"{data['seeds'][0]}-{data['seeds'][1]} whose movement is clear, for the Fig. 4 grasp "
         "(object behind the back of the resting hand) and the Figs. 10-11 obstacle grasp: "
         "the article preset with one via-search parameter changed (first row of each: the "
-        "preset). `via_shell_budget`: postures sampled per via shell (the article evaluates "
-        "every posture of a shell; both presets sample 64 for speed). `via_grain`: the via "
-        "lattice (none: the goal's 1 %). This is why the article preset's Fig. 4, detour, "
-        "obstacle and experiment grasps are often infeasible, and why Table 2 at .01 loses "
-        "grasps: the movement is not found clear, not the goal.",
+        "preset). `via_until_clear`: a movement not clear by the via deadline is withheld and "
+        "the search goes on a shell at a time up to g (no: it stops at the deadline, the plan "
+        "infeasible). `shell_in_range`: a sampled shell draws among its postures within the "
+        "joint ranges (no: from the whole lattice shell, the draws outside dropped, so far "
+        "shells get few candidates). `via_shell_budget`: postures sampled per via shell (the "
+        "article evaluates every posture of a shell; both presets sample 64 for speed). "
+        "`via_grain`: the via lattice (none: the goal's 1 %). The Fig. 4 grasp needs via "
+        "offsets beyond the 15 shells of 1 % that the deadline allows, and far shells are "
+        "mostly outside the joint ranges: stopping at the deadline, or sampling the whole "
+        "shell, leaves most of these movements not clear.",
         "",
         "| parameter | value | Fig. 4 grasp clear | obstacle grasp clear |",
         "|---|---|---|---|",

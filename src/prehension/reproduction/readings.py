@@ -97,7 +97,8 @@ PRESET_READING = Reading(
     "(the article preset's choices)",
     "digits nearly closed at the start; rectangle centred on the midline, 15-25 cm beyond "
     "the resting hand; misses of constraints 2 and 5 ranked; the via moves the digits; one "
-    "planner per grain planning its 600 grasps in sequence",
+    "planner per grain planning its 600 grasps in sequence; a movement not clear by the via "
+    "deadline withheld and its via search continued, a shell at a time, until one is clear",
     "see the rows below",
 )
 
@@ -169,6 +170,16 @@ READINGS: tuple[Reading, ...] = (
         "the via search uses 'the same basic machinery' as the goal's and evaluates the "
         "postures of each shell; both presets sample 64 per via shell for speed",
         params={"via_shell_budget": 1024},
+    ),
+    Reading(
+        "via-stop-at-deadline",
+        "what happens when no via makes the movement clear by the deadline",
+        "the via search stops at the deadline and the plan is infeasible (shells sampled from "
+        "the whole lattice shell, the draws outside the joint ranges dropped)",
+        "the stopping rule takes the best posture found by the deadline and raises the "
+        "deadline for the next trial; the General Discussion (obstacle avoidance) withholds "
+        "a movement expected to collide, and Table 2 reports every movement performed",
+        params={"via_until_clear": False, "shell_in_range": False},
     ),
     Reading(
         "coupled-digits",

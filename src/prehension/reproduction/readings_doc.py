@@ -88,7 +88,12 @@ def readings_markdown(path: Path) -> str:
         "the arm's goal clear of the object too because constraint 5 asks the wrist to be "
         "placed so that the hand can adopt the shape of constraints 1 and 2, which is clear "
         "of the object: a goal whose pads overlap the object does not give the hand that "
-        "shape. Fig. 4 is one grasp from the home posture with a fresh planner in every row. "
+        "shape; a movement not clear by the via deadline is withheld and its via search "
+        "goes on because the article withholds movements expected to collide (General "
+        "Discussion, obstacle avoidance), raises the deadline after no acceptable posture "
+        "(the stopping rule) and reports every one of its 1,800 movements, and the shells "
+        "it evaluates are of possible postures (within the joint ranges). Fig. 4 is one "
+        "grasp from the home posture with a fresh planner in every row. "
         "The table's 100 objects per grain are few: the row with other planner seeds shows "
         "how far the fits move with the seeds alone, so only larger differences between "
         "rows say something.",

@@ -1,0 +1,106 @@
+"""Shells within the joint ranges and a via search that goes on until the movement is clear."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prehension.constraints import Choice, Cost, Hierarchy, Requirement
+from prehension.model import Arm
+from prehension.planner import Planner, PlannerParams
+from prehension.scene import Cylinder, compose
+from prehension.search import diffuse, in_range_offsets, shell, shell_offsets, step_bounds
+
+
+def test_in_range_shell_is_the_shell_cut_to_the_bounds() -> None:
+    rng = np.random.default_rng(0)
+    low, high = np.array([-1, 0, -3]), np.array([4, 2, 0])
+    for k in range(1, 6):
+        every = shell_offsets(k, 3, 10_000, rng)
+        inside = every[np.all((every >= low) & (every <= high), axis=1)]
+        got = in_range_offsets(k, low, high, 10_000, rng)
+        assert {tuple(r) for r in got} == {tuple(r) for r in inside}
+    # Beyond every bound the shell is empty.
+    assert in_range_offsets(5, low, high, 10_000, rng).shape == (0, 3)
+
+
+def test_a_far_sampled_shell_keeps_its_budget_within_the_ranges() -> None:
+    arm = Arm.load()
+    rng = np.random.default_rng(1)
+    centre = arm.home.copy()
+    centre[0] = arm.lower[0]  # the shoulder at its limit: half of every shell lies outside
+    groups = [[j] for j in range(9)]
+    step = 0.01 * arm.span
+    k, budget = 40, 64
+    plain = shell(centre, k, groups, step, arm.lower, arm.upper, budget, rng)
+    inside = shell(centre, k, groups, step, arm.lower, arm.upper, budget, rng, in_range=True)
+    assert len(inside) == budget > len(plain)
+    low, high = step_bounds(centre, groups, step, arm.lower, arm.upper)
+    steps = np.rint((inside - centre) / step).astype(int)
+    assert np.all(np.abs(steps).max(axis=1) == k)
+    assert np.all((steps >= low) & (steps <= high))
+    assert np.all((inside >= arm.lower - 1e-12) & (inside <= arm.upper + 1e-12))
+
+
+class FarEnough(Requirement):
+    """Met only at least ``k`` lattice steps from the origin along the first joint."""
+
+    name = "far enough"
+
+    def __init__(self, k: int, step: float) -> None:
+        self.k, self.step = k, step
+
+    def evaluate(self, postures: np.ndarray) -> np.ndarray:
+        return np.maximum(0.0, self.k - np.abs(postures[:, 0]) / self.step - 1e-9)
+
+
+class Distance(Cost):
+    """How far the posture is from the origin (the nearer, the better)."""
+
+    name = "distance"
+
+    def evaluate(self, postures: np.ndarray) -> np.ndarray:
+        return np.abs(postures).sum(axis=1)
+
+
+def _search(deadline: int, extend_to: int) -> tuple[bool, int, int]:
+    step = np.full(9, 0.1)
+    h = Hierarchy([FarEnough(5, 0.1), Distance()])
+    start = np.zeros(9)
+    vals = h.evaluate_all(start[None, :])[0]
+    centre = Choice(0, start, vals, (*vals.tolist(), 0.0), False)
+    out = diffuse(
+        h,
+        centre,
+        [0, 1],
+        step,
+        np.full(9, -10.0),
+        np.full(9, 10.0),
+        deadline,
+        np.random.default_rng(0),
+        1000,
+        extend_to=extend_to,
+    )
+    return out.choice.acceptable, out.shell, out.deadline
+
+
+def test_diffusion_goes_on_past_its_deadline_only_until_acceptable() -> None:
+    assert _search(2, 0) == (False, 2, 2)  # the article's stop at the deadline
+    assert _search(2, 20) == (True, 5, 5)  # on, one shell at a time, to the first that meets it
+    assert _search(2, 4) == (False, 4, 4)  # never past the bound (g in the planner)
+    assert _search(8, 20) == (True, 5, 8)  # met before the deadline: the deadline as it was
+
+
+def test_article_preset_finds_the_fig4_movement_clear_past_the_deadline() -> None:
+    """The Fig. 4 grasp needs via offsets beyond 15 shells of 1 %; the article preset goes on
+    until the movement is clear, the next via deadline one up (found at the deadline)."""
+    scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
+    stopped = 0
+    for seed in range(3):
+        plan = Planner(PlannerParams.article(), rng=np.random.default_rng(seed)).plan(scene)
+        assert plan.feasible, plan.reason
+        assert plan.via_deadline_after == plan.via_deadline_before + (
+            1 if plan.via_cycles >= plan.via_deadline_before else -1
+        )
+        short = PlannerParams.article(via_until_clear=False)
+        stopped += not Planner(short, rng=np.random.default_rng(seed)).plan(scene).feasible
+    assert stopped >= 1
