@@ -102,17 +102,28 @@ def _oracle_goals(scene: object, seed: int) -> list[object]:
     return goals
 
 
-def run_clutter(n: int, seed: int, mesh_folder: str, progress: bool = True) -> dict[str, object]:
+def run_clutter(
+    n: int,
+    seed: int,
+    mesh_folder: str,
+    progress: bool = True,
+    only: Sequence[int] | None = None,
+) -> dict[str, object]:
+    """The clutter suite's ``n`` scenes of ``seed`` (``only``: just these scene indices,
+    each in [0, n), planned and judged exactly as in the whole run)."""
     from tqdm import tqdm
 
     from prehension.clutter import clutter_scenes, oracle
 
     scenes = clutter_scenes(n, np.random.default_rng(seed), mesh_folder)
+    picked = range(n) if only is None else sorted(set(only))
     rows = []
-    for i, scene in enumerate(tqdm(scenes, desc="clutter", disable=not progress)):
+    for i in tqdm(picked, desc="clutter", disable=not progress):
+        scene = scenes[i]
         t0 = time.perf_counter()
         plan = Planner(PlannerParams(), rng=np.random.default_rng(seed + i)).plan(scene)
         row: dict[str, object] = {
+            "index": i,
             "target": scene.spec.target.describe(),
             "obstacles": [o.describe() for o in scene.spec.obstacles],
             "start_deg": np.degrees(scene.start).round(3).tolist(),
@@ -145,7 +156,8 @@ def run_clutter(n: int, seed: int, mesh_folder: str, progress: bool = True) -> d
         "seed": seed,
         "solvable": len(solvable),
         "oracle_solvable": sum(bool(r["oracle_solvable"]) for r in rows),
-        "success_rate": len(ok) / max(1, n),
+        "scenes": len(rows),
+        "success_rate": len(ok) / max(1, len(rows)),
         "success_rate_of_solvable": sum(bool(r["ok"]) for r in solvable) / max(1, len(solvable)),
         "median_planning_ms": plan_ms[len(plan_ms) // 2] if plan_ms else None,
         "cascades": sum(int(r["segments"]) > 1 for r in rows),  # type: ignore[call-overload]
@@ -158,18 +170,23 @@ def _mm(value: object) -> str:
 
 
 def _clutter_main(args: argparse.Namespace) -> int:
-    out = run_clutter(args.n, args.seed, str(args.mesh_folder))
+    only = args.scene
+    if only is not None and max(only) >= args.n:
+        raise cli.BadInput("--scene", f"each index must lie in [0, {args.n - 1}], got {max(only)}")
+    out = run_clutter(args.n, args.seed, str(args.mesh_folder), only=only)
     if args.json:
         write_json(args.json, out)
     for r in out["rows"]:  # type: ignore[union-attr]
         if not r["ok"]:
             print(
-                f"{r['target']['shape']:8} obstacles={len(r['obstacles'])} solvable="
-                f"{r['solvable']!s:5} oracle={r['oracle_reason'] or 'path'}: {r['reason'][:90]}"
+                f"#{r['index']:<3} {r['target']['shape']:8} obstacles={len(r['obstacles'])} "
+                f"solvable={r['solvable']!s:5} oracle={r['oracle_reason'] or 'path'}: "
+                f"{r['reason'][:90]}"
             )
     print(
         f"success {out['success_rate_of_solvable']:.1%} of {out['solvable']} solvable "
-        f"({out['oracle_solvable']} by the oracle), {out['success_rate']:.1%} of all {args.n}; "
+        f"({out['oracle_solvable']} by the oracle), {out['success_rate']:.1%} of all "
+        f"{out['scenes']}; "
         f"median planning {out['median_planning_ms']:.0f} ms; cascades {out['cascades']}"
     )
     return 0
@@ -206,6 +223,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         type=cli.output_dir,
         default="renders/clutter_meshes",
         help="where the clutter suite writes its mesh files",
+    )
+    ap.add_argument(
+        "--scene",
+        type=cli.integer(0, 100_000),
+        action="append",
+        default=None,
+        metavar="INDEX",
+        help="clutter suite: run only this scene index of the n drawn, in [0, n) (repeatable)",
     )
     args = ap.parse_args(argv)
     if args.suite == "clutter":

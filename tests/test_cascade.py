@@ -92,3 +92,23 @@ def test_cascade_segments_is_a_validated_parameter_off_in_the_article_preset() -
     assert PlannerParams().cascade_segments > 1
     with pytest.raises(InvalidInputError, match="cascade_segments"):
         PlannerParams(cascade_segments=0)
+
+
+def test_tucked_postures_move_one_way_at_a_time_with_the_arm_drawn_in() -> None:
+    from prehension.cascade import tucked
+
+    arm = Arm.load()
+    start = np.radians([80.0, 30.0, 0.0, 40.0, 5.0, 15.0, 20.0, -15.0, -30.0])
+    goal = np.radians([-15.0, 110.0, 5.0, 45.0, 25.0, 20.0, 25.0, -15.0, -20.0])
+    hand = pre_grasps(arm, goal)[-1]
+    out = tucked(arm, start, goal, hand)
+    assert out.shape == (12, 9)
+    assert np.array_equal(out[:, 3:], np.repeat(hand[None, 3:], 12, axis=0))
+    for q in out:
+        assert q[0] in (start[0], goal[0]) and q[2] in (start[2], goal[2])
+        assert q[1] <= arm.upper[1]
+    drawn = out[out[:, 1] > max(start[1], goal[1])]
+    assert len(drawn) == 8  # half-way and nine tenths to the flexion limit, per corner
+    # The corners: start's shoulder with the goal's elbow, and the goal's with the start's.
+    assert any(q[0] == start[0] and q[1] == goal[1] for q in out)
+    assert any(q[0] == goal[0] and q[1] == start[1] for q in out)

@@ -6,14 +6,16 @@ clear, a person moves first to a posture from which the goal can be reached, the
 intermediate posture is chosen by the planner's own machinery, as a small hierarchy:
 
 1. the posture is clear (constraint 4's MuJoCo query, with the goal's clearance);
-2. it is as cheap as possible to reach from the start (travel cost, eqs. 3-6);
+2. it is as cheap as possible to reach from the start and to leave for the goal (travel
+   cost, eqs. 3-6);
 3. it is reachable with its own via (the via search of constraint 7) and the goal is
    reachable from it the same way; or, within ``cascade_segments``, one of the two is, and
    the other through a further intermediate posture.
 
 Candidates come from retrieval and from the task: the goal backed out along the hand's axis
 with the fingers opened (a pre-grasp: the final stroke is then a short approach), stored
-goal postures, and postures part-way between start and goal.  Each segment is one compound
+goal postures, postures part-way between start and goal, and postures that move one way at
+a time with the arm drawn in (:func:`tucked`).  Each segment is one compound
 movement; :class:`CascadeTrajectory` plays them back to back and is itself a
 :class:`~prehension.movement.Trajectory`, so the replay, the measures and the renderer see
 one sampled movement.
@@ -159,12 +161,47 @@ def intermediate_candidates(
     stored: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Candidate intermediate postures: pre-grasps of the goal, the resting posture (the
-    hand back in front of the body), the stored goal postures, and the postures a quarter,
-    half and three quarters of the way from start to goal, shape (n, 9)."""
+    hand back in front of the body), the stored goal postures, the postures a quarter,
+    half and three quarters of the way from start to goal, and the one-way-at-a-time
+    postures of :func:`tucked` with the widest pre-grasp's digits, shape (n, 9)."""
     part_way = np.array([start + f * (goal - start) for f in (0.25, 0.5, 0.75)])
+    pre = pre_grasps(arm, goal)
     return np.vstack(
-        (pre_grasps(arm, goal), arm.home[None, :], stored.reshape(-1, start.size), part_way)
+        (
+            pre,
+            arm.home[None, :],
+            stored.reshape(-1, start.size),
+            part_way,
+            tucked(arm, start, goal, pre[-1]),
+        )
     )
+
+
+def tucked(
+    arm: Arm,
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    hand: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Postures that move one way at a time: shoulder and wrist each at the start's or the
+    goal's angle, the elbow at the other one's or folded half-way and nine tenths of the
+    way from the more flexed of the two to its limit (the hand drawn in towards the body),
+    the digits as in ``hand``; within the joint limits, shape (n, 9)."""
+    e = max(float(start[1]), float(goal[1]))
+    top = float(arm.upper[1])
+    out = []
+    for sh in dict.fromkeys((float(start[0]), float(goal[0]))):
+        for wr in dict.fromkeys((float(start[2]), float(goal[2]))):
+            elbows = [
+                goal[1] if sh == start[0] else start[1],
+                e + 0.5 * (top - e),
+                e + 0.9 * (top - e),
+            ]
+            for el in elbows:
+                q = hand.copy()
+                q[0], q[1], q[2] = sh, el, wr
+                out.append(q)
+    return np.array(out)
 
 
 def plan_cascade(
@@ -201,8 +238,9 @@ def plan_cascade(
         return None
     ok = clear(cands)
     cands = cands[ok]
-    order = np.argsort(cost(start, cands), kind="stable")
-    deeper = max(1, tries // 2)
+    # Cheapest first: the travel cost there and on to the goal (eqs. 3-6).
+    order = np.argsort(cost(start, cands) + cost(goal, cands), kind="stable")
+    deeper = tries
     for i in order[:tries]:
         mid = cands[i]
         first = search(start, mid)
@@ -230,4 +268,5 @@ __all__ = [
     "intermediate_candidates",
     "plan_cascade",
     "pre_grasps",
+    "tucked",
 ]

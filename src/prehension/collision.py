@@ -177,6 +177,17 @@ class CollisionChecker:
                 return self.margin
         return float(dist.min())
 
+    def min_distances(self, posture: NDArray[np.float64]) -> tuple[float, float]:
+        """:meth:`min_distance` with and without the object, from one collision pass [m]."""
+        d = self._collide(posture)
+        if not d.ncon:
+            return self.margin, self.margin
+        geom = d.contact.geom
+        pair = geom[:, 0] * self._ngeom + geom[:, 1]
+        dist = d.contact.dist - self._extra_flat[pair]
+        rest = dist[~self._object_flat[pair]]
+        return float(dist.min()), float(rest.min()) if rest.size else self.margin
+
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at
         ``posture`` [m] (<= margin; negative: penetration).

@@ -192,23 +192,36 @@ class BodyClear(Requirement):
         clearance: distance the body must keep [m] (negative: penetration allowed).
         with_object: the object to grasp counts too; ``False`` checks the obstacles and the
             body itself only (the object at the goal is then constraint 1's concern alone).
+        obstacle_clearance: distance the body must keep from everything but the object [m]
+            where that exceeds ``clearance`` (the digits close and the servos settle at the
+            goal; ``PlannerParams.goal_obstacle_clearance``).
     """
 
     name = "body clear at goal"
     expensive = True
 
     def __init__(
-        self, checker: CollisionChecker, clearance: float = 0.0005, with_object: bool = True
+        self,
+        checker: CollisionChecker,
+        clearance: float = 0.0005,
+        with_object: bool = True,
+        obstacle_clearance: float = 0.0,
     ) -> None:
         self.checker = checker
         self.clearance = clearance
         self.with_object = bool(with_object)
+        self.obstacle_clearance = obstacle_clearance
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        w = self.with_object
-        return np.array(
-            [max(0.0, self.clearance - self.checker.min_distance(q, w)) for q in postures]
-        )
+        w, c, oc = self.with_object, self.clearance, self.obstacle_clearance
+        if oc <= c or not w:
+            oc = max(c, oc)
+            return np.array([max(0.0, oc - self.checker.min_distance(q, w)) for q in postures])
+        out = np.empty(len(postures))
+        for i, q in enumerate(postures):
+            near, rest = self.checker.min_distances(q)
+            out[i] = max(0.0, c - near, oc - rest)
+        return out
 
 
 class GraspOnTarget(Requirement):

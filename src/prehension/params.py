@@ -44,6 +44,8 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "moment_halvings": 0,
     "min_moments": 1,
     "cascade_segments": 1,
+    "hand_retries": 0,
+    "goal_obstacle_clearance": 0.0,
 }
 
 
@@ -128,6 +130,16 @@ class PlannerParams:
             grasp as well as of the obstacles (both presets); ``False`` checks the obstacles
             and the body itself only, as constraint 4's wording names obstacles alone, and
             leaves the object at the goal to constraint 1 (the hand) and to the movement check.
+        hand_retries: when no arm posture grasps the object with the chosen hand (constraints
+            4-5 not met), try up to this many of the hand's next-best goals (stored finger
+            postures brought to the aperture window's middle, accepted by constraints 1-3,
+            cheapest first), each with the whole circle of the arm's exact grasps; in [0,
+            100]; 0 is the article's hand-then-arm order with no return to the hand.
+        goal_obstacle_clearance: distance the body keeps at the goal from the obstacles and
+            from itself [m], in [0, 0.02], where it exceeds ``goal_clearance`` (constraint
+            4): the digits close from the goal and the servos settle there, and a digit that
+            closes onto an obstacle presses the hand into the object; 0 keeps
+            ``goal_clearance`` alone (the article's one clearance).
     """
 
     grain: float = 0.01
@@ -159,6 +171,8 @@ class PlannerParams:
     min_moments: int = MIN_MOMENTS
     cascade_segments: int = 3
     goal_object_clear: bool = True
+    hand_retries: int = 6
+    goal_obstacle_clearance: float = 0.003
 
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
@@ -209,6 +223,8 @@ class PlannerParams:
         v.integer("moment_halvings", self.moment_halvings, 0, 10)
         v.integer("min_moments", self.min_moments, 1, 100_000)
         v.integer("cascade_segments", self.cascade_segments, 1, 10)
+        v.integer("hand_retries", self.hand_retries, 0, 100)
+        v.in_range("goal_obstacle_clearance", self.goal_obstacle_clearance, 0.0, 0.02, unit="m")
 
     @classmethod
     def physical(cls, **overrides: object) -> PlannerParams:

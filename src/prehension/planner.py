@@ -60,7 +60,7 @@ from prehension.memory import PostureMemory
 from prehension.model import ARM_JOINTS, FINGER_JOINTS
 from prehension.movement import Trajectory
 from prehension.params import ARTICLE_SETTINGS, DEFAULT_EXPENSE, MIN_MOMENTS, PlannerParams
-from prehension.refine import arm_alternatives, refine_arm, refine_hand
+from prehension.refine import arm_alternatives, other_hands, refine_arm, refine_hand
 from prehension.scene import Scene, check_start
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
 
@@ -229,9 +229,7 @@ class Planner:
 
         # 1-6: the hand, then the arm, for each way of taking the object (one for a cylinder;
         # a box's or a mesh's antipodal grasp axes otherwise), best first.
-        goals = rank_goals(
-            [self._goal(scene, checker, q0, stored, step, gr) for gr in grasp_options(scene.target)]
-        )
+        goals = self._goals(scene, checker, q0, stored, step)
         chosen = goals[0]
         hand, hand_out, arm_h, arm_out = chosen.hand, chosen.hand_out, chosen.arm_h, chosen.arm_out
         goal_choice, goal, refined = chosen.goal_choice, chosen.goal, chosen.refined
@@ -328,6 +326,28 @@ class Planner:
             segments=segments,
         )
 
+    def _goals(
+        self,
+        scene: Scene,
+        checker: CollisionChecker,
+        q0: NDArray[np.float64],
+        stored: NDArray[np.float64],
+        step: NDArray[np.float64],
+    ) -> list[_GoalFound]:
+        """Constraints 1-6 for each way of taking the object, best first; if none grasps,
+        hand re-choice (:meth:`_other_hand`) for each in that order, the first that grasps
+        then first."""
+        goals = rank_goals(
+            [self._goal(scene, checker, q0, stored, step, gr) for gr in grasp_options(scene.target)]
+        )
+        if goals[0].ok or not self.params.hand_retries:
+            return goals
+        for i, g in enumerate(goals):
+            again = self._other_hand(g, stored)
+            if again.ok:
+                return [again, *goals[:i], *goals[i + 1 :]]
+        return goals
+
     def _goal(
         self,
         scene: Scene,
@@ -399,7 +419,9 @@ class Planner:
         fingers = hand_out.choice.posture[list(FINGER_JOINTS)]
 
         # 4-6: the arm, with the hand's shape fixed.
-        body_clear = BodyClear(checker, p.goal_clearance, p.goal_object_clear)
+        body_clear = BodyClear(
+            checker, p.goal_clearance, p.goal_object_clear, p.goal_obstacle_clearance
+        )
         on_target = GraspOnTarget(
             arm, grasp.centre, p.grasp_tolerance, grasp.direction, ranked=p.rank_grasp_point
         )
@@ -450,6 +472,46 @@ class Planner:
             arm_cost,
         )
 
+    def _other_hand(self, found: _GoalFound, stored: NDArray[np.float64]) -> _GoalFound:
+        """Hand re-choice (see PlannerParams.hand_retries): no arm posture grasps with the
+        chosen hand; the hand's next-best goals, each with the whole circle of hand angles.
+        ``found`` itself if none grasps either."""
+        p = self.params
+        if found.ok or not found.hand_out.choice.acceptable or not p.hand_retries or not p.refine:
+            return found
+        arm = found.on_target.arm
+        pool = np.repeat(found.goal[None, :], len(stored), axis=0)
+        pool[:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
+        lo, hi = p.aperture_margin
+        width = found.grasp.width + 0.5 * (lo + hi)
+        for other in other_hands(arm, found.hand, pool, width, p.hand_retries):
+            better = refine_arm(
+                arm,
+                other,
+                found.grasp.centre,
+                found.arm_cost,
+                found.body_clear,
+                found.on_target,
+                np.pi,
+            )
+            if better is None:
+                continue
+            vals = found.arm_h.evaluate_all(better[None, :])[0]
+            if not found.arm_h.acceptable(vals):
+                continue
+            c, g = found.hand_out.choice, found.goal_choice
+            hand_vals = found.hand.evaluate_all(other[None, :])[0]
+            return found._replace(
+                hand_out=replace(
+                    found.hand_out, choice=Choice(c.index, other, hand_vals, c.key, True)
+                ),
+                goal_choice=Choice(g.index, better, vals, g.key, True),
+                goal=better,
+                refined=True,
+                ok=True,
+            )
+        return found
+
     def candidate_goals(
         self, scene: Scene, count: int = 3, start: NDArray[np.float64] | None = None
     ) -> list[NDArray[np.float64]]:
@@ -462,9 +524,7 @@ class Planner:
         stored = self._ensure_memory(scene).array()
         step = self.params.grain * scene.arm.span
         q0 = scene.start if start is None else np.asarray(start, dtype=np.float64)
-        goals = rank_goals(
-            [self._goal(scene, checker, q0, stored, step, gr) for gr in grasp_options(scene.target)]
-        )
+        goals = self._goals(scene, checker, q0, stored, step)
         out = [g.goal for g in goals if g.ok]
         for g in goals:
             if not g.ok or len(out) >= count:

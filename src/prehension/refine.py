@@ -6,6 +6,8 @@ on the object's centre form a one-parameter family indexed by the hand's angle
 (:func:`arm_family`); the refinement takes the cheapest clear member (:func:`refine_arm`),
 goal re-choice takes others (:func:`arm_alternatives`), and the hand's aperture is brought
 into constraint 2's window by Newton steps on the finger joints (:func:`refine_hand`).
+When no arm posture grasps with the chosen hand, hand re-choice takes the hand's next-best
+goals (:func:`other_hands`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension.constraints import Hierarchy
 from prehension.grasp import BodyClear, GraspOnTarget, TravelCost
 from prehension.model import FINGER_JOINTS, Arm
 
@@ -43,6 +46,37 @@ def refine_hand(
     if abs(aperture - float(arm.aperture(q))) > 1e-4:
         return None
     return q
+
+
+def other_hands(
+    arm: Arm,
+    hand: Hierarchy,
+    pool: NDArray[np.float64],
+    aperture: float,
+    count: int,
+    spacing: float = np.radians(10.0),
+) -> list[NDArray[np.float64]]:
+    """The hand's next-best goals: up to ``count`` other acceptable hands (constraints 1-3).
+
+    Each posture of ``pool`` (n, 9: the start's arm with stored finger postures) is brought
+    to ``aperture`` [m] by :func:`refine_hand`, in the order of the pool's finger travel
+    cost (constraint 3), cheapest first; those the hand's hierarchy accepts are taken, each
+    at least ``spacing`` [rad] from those taken before in some finger joint.
+    """
+    fj = list(FINGER_JOINTS)
+    out: list[NDArray[np.float64]] = []
+    if count <= 0 or not len(pool):
+        return out
+    cost = hand.constraints[-1]
+    for i in np.argsort(cost.evaluate(pool), kind="stable"):
+        q = refine_hand(arm, pool[i], aperture)
+        if q is None or any(float(np.abs(q[fj] - t[fj]).max()) < spacing for t in out):
+            continue
+        if hand.acceptable(hand.evaluate_all(q[None, :])[0]):
+            out.append(q)
+            if len(out) >= count:
+                break
+    return out
 
 
 def arm_family(
