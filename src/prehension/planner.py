@@ -60,7 +60,13 @@ from prehension.memory import PostureMemory
 from prehension.model import ARM_JOINTS, FINGER_JOINTS
 from prehension.movement import Trajectory
 from prehension.params import ARTICLE_SETTINGS, DEFAULT_EXPENSE, MIN_MOMENTS, PlannerParams
-from prehension.refine import arm_alternatives, other_hands, refine_arm, refine_hand
+from prehension.refine import (
+    arm_alternatives,
+    other_hands,
+    refine_arm,
+    refine_hand,
+    sparse_refine,
+)
 from prehension.scene import Scene, check_start
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
 
@@ -474,7 +480,8 @@ class Planner:
 
     def _other_hand(self, found: _GoalFound, stored: NDArray[np.float64]) -> _GoalFound:
         """Hand re-choice (see PlannerParams.hand_retries): no arm posture grasps with the
-        chosen hand; the hand's next-best goals, each with the whole circle of hand angles.
+        chosen hand; the hand's next-best goals, each with the whole circle of hand angles
+        (:func:`~prehension.refine.sparse_refine`).
         ``found`` itself if none grasps either."""
         p = self.params
         if found.ok or not found.hand_out.choice.acceptable or not p.hand_retries or not p.refine:
@@ -485,7 +492,13 @@ class Planner:
         lo, hi = p.aperture_margin
         width = found.grasp.width + 0.5 * (lo + hi)
         for other in other_hands(arm, found.hand, pool, width, p.hand_retries):
-            better = refine_arm(
+            better = sparse_refine(
+                arm, other, found.grasp.centre, found.arm_cost, found.body_clear, found.on_target
+            )
+            if better is None:
+                continue
+            # This hand grasps: its cheapest clear grasp over the whole family.
+            exact = refine_arm(
                 arm,
                 other,
                 found.grasp.centre,
@@ -494,8 +507,8 @@ class Planner:
                 found.on_target,
                 np.pi,
             )
-            if better is None:
-                continue
+            if exact is not None:
+                better = exact
             vals = found.arm_h.evaluate_all(better[None, :])[0]
             if not found.arm_h.acceptable(vals):
                 continue

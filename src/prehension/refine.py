@@ -48,6 +48,31 @@ def refine_hand(
     return q
 
 
+def refine_hands(
+    arm: Arm, postures: NDArray[np.float64], aperture: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`refine_hand` for a batch (n, 9) at once: the refined postures and whether each
+    reached ``aperture`` [m] within 0.1 mm (the rows :func:`refine_hand` would not return
+    ``None`` for)."""
+    q = np.array(postures, dtype=np.float64, copy=True)
+    fj = list(FINGER_JOINTS)
+    lo, hi = arm.lower[fj], arm.upper[fj]
+    for _ in range(10):
+        ap = arm.aperture(q)
+        err = aperture - ap
+        if not np.any(np.abs(err) >= 1e-6):
+            break
+        grad = np.empty((len(q), len(fj)))
+        for c, j in enumerate(fj):
+            dq = q.copy()
+            dq[:, j] += 1e-6
+            grad[:, c] = (arm.aperture(dq) - ap) / 1e-6
+        move = np.abs(err) >= 1e-6
+        step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
+        q[np.ix_(move, fj)] = np.clip(q[np.ix_(move, fj)] + step[move], lo, hi)
+    return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
+
+
 def other_hands(
     arm: Arm,
     hand: Hierarchy,
@@ -59,7 +84,7 @@ def other_hands(
     """The hand's next-best goals: up to ``count`` other acceptable hands (constraints 1-3).
 
     Each posture of ``pool`` (n, 9: the start's arm with stored finger postures) is brought
-    to ``aperture`` [m] by :func:`refine_hand`, in the order of the pool's finger travel
+    to ``aperture`` [m] by :func:`refine_hands`, in the order of the pool's finger travel
     cost (constraint 3), cheapest first; those the hand's hierarchy accepts are taken, each
     at least ``spacing`` [rad] from those taken before in some finger joint.
     """
@@ -68,9 +93,10 @@ def other_hands(
     if count <= 0 or not len(pool):
         return out
     cost = hand.constraints[-1]
+    refined, converged = refine_hands(arm, pool, aperture)
     for i in np.argsort(cost.evaluate(pool), kind="stable"):
-        q = refine_hand(arm, pool[i], aperture)
-        if q is None or any(float(np.abs(q[fj] - t[fj]).max()) < spacing for t in out):
+        q = refined[i]
+        if not converged[i] or any(float(np.abs(q[fj] - t[fj]).max()) < spacing for t in out):
             continue
         if hand.acceptable(hand.evaluate_all(q[None, :])[0]):
             out.append(q)
@@ -141,6 +167,35 @@ def refine_arm(
     for i in np.argsort(cost.evaluate(family), kind="stable"):
         if clear.evaluate(family[i : i + 1])[0] == 0.0:
             return family[i].copy()
+    return None
+
+
+def sparse_refine(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+    on_target: GraspOnTarget | None = None,
+    members: int = 96,
+) -> NDArray[np.float64] | None:
+    """:func:`refine_arm` over the whole circle of hand angles at ``members`` evenly spaced
+    members first (cheapest first), then, around the first clear one, the cheapest clear
+    member of the full family within one spacing of it; ``None`` if no spaced member is
+    clear.  The cheap test of a hand that hand re-choice tries."""
+    family = on_axis(arm_family(arm, goal, centre, np.pi), on_target)
+    if not len(family):
+        return None
+    stride = max(1, len(family) // members)
+    coarse = np.arange(0, len(family), stride)
+    costs = cost.evaluate(family)
+    for i in coarse[np.argsort(costs[coarse], kind="stable")]:
+        if clear.evaluate(family[i : i + 1])[0] != 0.0:
+            continue
+        near = np.arange(max(0, i - stride + 1), min(len(family), i + stride))
+        for j in near[np.argsort(costs[near], kind="stable")]:
+            if j == i or clear.evaluate(family[j : j + 1])[0] == 0.0:
+                return family[j].copy()
     return None
 
 
