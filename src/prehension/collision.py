@@ -139,6 +139,7 @@ class CollisionChecker:
         self._ngeom = ng
         # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
         self._object_flat = (obj[:, None] | obj[None, :]).ravel()
+        self._obstacles = np.asarray(scene.obstacle_geoms, dtype=np.int64)
         arm_bodies = np.unique(m.geom_bodyid[arm])
         self._arm_bodies = arm_bodies
         # The chain's points beyond its joints: the tips and the pads (not the grasp site,
@@ -178,15 +179,16 @@ class CollisionChecker:
         return float(dist.min())
 
     def min_distances(self, posture: NDArray[np.float64]) -> tuple[float, float]:
-        """:meth:`min_distance` with and without the object, from one collision pass [m]."""
+        """:meth:`min_distance`, and the smallest distance of the body to the obstacles alone,
+        from one collision pass [m] (each <= margin)."""
         d = self._collide(posture)
         if not d.ncon:
             return self.margin, self.margin
         geom = d.contact.geom
         pair = geom[:, 0] * self._ngeom + geom[:, 1]
         dist = d.contact.dist - self._extra_flat[pair]
-        rest = dist[~self._object_flat[pair]]
-        return float(dist.min()), float(rest.min()) if rest.size else self.margin
+        near = np.isin(geom, self._obstacles).any(axis=1)
+        return float(dist.min()), float(dist[near].min()) if near.any() else self.margin
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at

@@ -192,8 +192,8 @@ class BodyClear(Requirement):
         clearance: distance the body must keep [m] (negative: penetration allowed).
         with_object: the object to grasp counts too; ``False`` checks the obstacles and the
             body itself only (the object at the goal is then constraint 1's concern alone).
-        obstacle_clearance: distance the body must keep from everything but the object [m]
-            where that exceeds ``clearance`` (the digits close and the servos settle at the
+        obstacle_clearance: distance the body must keep from the obstacles [m] where that
+            exceeds ``clearance`` (the digits close and the servos settle at the
             goal; ``PlannerParams.goal_obstacle_clearance``).
     """
 
@@ -214,13 +214,14 @@ class BodyClear(Requirement):
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         w, c, oc = self.with_object, self.clearance, self.obstacle_clearance
-        if oc <= c or not w:
-            oc = max(c, oc)
-            return np.array([max(0.0, oc - self.checker.min_distance(q, w)) for q in postures])
+        if oc <= c or not len(self.checker.scene.obstacle_geoms):
+            return np.array([max(0.0, c - self.checker.min_distance(q, w)) for q in postures])
         out = np.empty(len(postures))
         for i, q in enumerate(postures):
-            near, rest = self.checker.min_distances(q)
-            out[i] = max(0.0, c - near, oc - rest)
+            near, obstacles = self.checker.min_distances(q)
+            if not w:
+                near = self.checker.min_distance(q, False)
+            out[i] = max(0.0, c - near, oc - obstacles)
         return out
 
 

@@ -135,11 +135,11 @@ class PlannerParams:
             postures brought to the aperture window's middle, accepted by constraints 1-3,
             cheapest first), each with the whole circle of the arm's exact grasps; in [0,
             100]; 0 is the article's hand-then-arm order with no return to the hand.
-        goal_obstacle_clearance: distance the body keeps at the goal from the obstacles and
-            from itself [m], in [0, 0.02], where it exceeds ``goal_clearance`` (constraint
-            4): the digits close from the goal and the servos settle there, and a digit that
-            closes onto an obstacle presses the hand into the object; 0 keeps
-            ``goal_clearance`` alone (the article's one clearance).
+        goal_obstacle_clearance: distance the body keeps at the goal from the obstacles [m],
+            in [0, 0.02], where it exceeds ``goal_clearance`` (constraint 4): the digits
+            close from the goal and the servos settle there, and a digit that closes onto an
+            obstacle presses the hand into the object; 0 keeps ``goal_clearance`` alone (the
+            article's one clearance).
     """
 
     grain: float = 0.01
