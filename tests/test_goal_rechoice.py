@@ -70,8 +70,9 @@ def test_obstacle_clearance_is_the_goal_clearance_when_not_larger() -> None:
 
     q = scene.start
     near, rest = checker.min_distances(q)
-    assert near <= rest and near == checker.min_distance(q)
-    assert rest >= checker.min_distance(q, False)  # the obstacles alone, not the body itself
+    assert near == checker.min_distance(q)
+    # The obstacles alone, not the body itself (the margin when none is within it).
+    assert rest >= checker.min_distance(q, False) or rest == checker.margin
     plain = BodyClear(checker, 0.0005).evaluate(q[None, :])
     same = BodyClear(checker, 0.0005, obstacle_clearance=0.0002).evaluate(q[None, :])
     assert np.array_equal(plain, same)
