@@ -139,7 +139,10 @@ class CollisionChecker:
         self._ngeom = ng
         # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
         self._object_flat = (obj[:, None] | obj[None, :]).ravel()
-        self._obstacles = np.asarray(scene.obstacle_geoms, dtype=np.int64)
+        # Pairs with an obstacle in them, flat as ``_extra_flat``.
+        obstacle = np.zeros(ng, dtype=bool)
+        obstacle[list(scene.obstacle_geoms)] = True
+        self._obstacle_flat = (obstacle[:, None] | obstacle[None, :]).ravel()
         arm_bodies = np.unique(m.geom_bodyid[arm])
         self._arm_bodies = arm_bodies
         # The chain's points beyond its joints: the tips and the pads (not the grasp site,
@@ -187,7 +190,7 @@ class CollisionChecker:
         geom = d.contact.geom
         pair = geom[:, 0] * self._ngeom + geom[:, 1]
         dist = d.contact.dist - self._extra_flat[pair]
-        near = np.isin(geom, self._obstacles).any(axis=1)
+        near = self._obstacle_flat[pair]
         return float(dist.min()), float(dist[near].min()) if near.any() else self.margin
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
