@@ -78,3 +78,19 @@ def test_obstacle_clearance_is_the_goal_clearance_when_not_larger() -> None:
     assert np.array_equal(plain, same)
     wide = BodyClear(checker, 0.0005, obstacle_clearance=0.05).evaluate(q[None, :])
     assert wide[0] == max(0.0, 0.0005 - near, 0.05 - rest) > 0.0
+
+
+def test_batched_hand_refinement_matches_the_single_one() -> None:
+    from prehension.model import Arm
+    from prehension.refine import refine_hand, refine_hands
+
+    arm = Arm.load()
+    pool = np.random.default_rng(0).uniform(arm.lower, arm.upper, (60, 9))
+    refined, converged = refine_hands(arm, pool, 0.05)
+    assert converged.any() and converged.sum() < len(pool) + 1
+    for row, q, ok in zip(pool, refined, converged, strict=True):
+        single = refine_hand(arm, row, 0.05)
+        assert (single is None) == (not ok)
+        if single is not None:
+            np.testing.assert_allclose(q, single, atol=1e-9)
+            assert abs(float(arm.aperture(q)) - 0.05) <= 1e-4

@@ -69,7 +69,8 @@ def refine_hands(
             grad[:, c] = (arm.aperture(dq) - ap) / 1e-6
         move = np.abs(err) >= 1e-6
         step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
-        q[np.ix_(move, fj)] = np.clip(q[np.ix_(move, fj)] + step[move], lo, hi)
+        sel = np.ix_(np.flatnonzero(move), np.asarray(fj))
+        q[sel] = np.clip(q[sel] + step[move], lo, hi)
     return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
 
 
