@@ -87,7 +87,7 @@ def test_batched_hand_refinement_matches_the_single_one() -> None:
     arm = Arm.load()
     pool = np.random.default_rng(0).uniform(arm.lower, arm.upper, (60, 9))
     refined, converged = refine_hands(arm, pool, 0.05)
-    assert converged.any() and converged.sum() < len(pool) + 1
+    assert converged.any()
     for row, q, ok in zip(pool, refined, converged, strict=True):
         single = refine_hand(arm, row, 0.05)
         assert (single is None) == (not ok)
