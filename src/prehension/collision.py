@@ -108,6 +108,7 @@ class CollisionChecker:
         self._extra_flat = prep.extra.ravel()
         self._ngeom = prep.model.ngeom
         self._object_flat = prep.object_flat
+        self._obstacle_flat = prep.obstacle_flat
         self._arm_bodies = prep.arm_bodies
         self._arm_sites = prep.arm_sites
         self.calls = 0
@@ -142,6 +143,18 @@ class CollisionChecker:
             if not dist.size:
                 return self.margin
         return float(dist.min())
+
+    def min_distances(self, posture: NDArray[np.float64]) -> tuple[float, float]:
+        """:meth:`min_distance`, and the smallest distance of the body to the obstacles alone,
+        from one collision pass [m] (each <= margin)."""
+        d = self._collide(posture)
+        if not d.ncon:
+            return self.margin, self.margin
+        geom = d.contact.geom
+        pair = geom[:, 0] * self._ngeom + geom[:, 1]
+        dist = d.contact.dist - self._extra_flat[pair]
+        near = self._obstacle_flat[pair]
+        return float(dist.min()), float(dist[near].min()) if near.any() else self.margin
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at
@@ -239,6 +252,7 @@ class _Prepared:
     hand_pairs: NDArray[np.bool_]
     extra: NDArray[np.float64]
     object_flat: NDArray[np.bool_]
+    obstacle_flat: NDArray[np.bool_]
     arm_bodies: NDArray[np.int64]
     arm_sites: NDArray[np.int64]
     spare: list[tuple[mujoco.MjData, mujoco.MjData]] = field(default_factory=list)
@@ -328,6 +342,10 @@ def _prepare(
     extra[np.ix_(obj, others)] = grip_clearance
     # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
     object_flat = (obj[:, None] | obj[None, :]).ravel()
+    # Pairs with an obstacle in them, flat as ``_extra_flat``.
+    obstacle = np.zeros(ng, dtype=bool)
+    obstacle[list(scene.obstacle_geoms)] = True
+    obstacle_flat = (obstacle[:, None] | obstacle[None, :]).ravel()
     arm_bodies = np.unique(m.geom_bodyid[arm])
     # The chain's points beyond its joints: the tips and the pads (not the grasp site,
     # a tool point in front of the palm).
@@ -340,6 +358,7 @@ def _prepare(
         hand_pairs,
         extra,
         object_flat,
+        obstacle_flat,
         arm_bodies,
         arm_sites,
     )

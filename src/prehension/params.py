@@ -46,6 +46,8 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "cascade_segments": 1,
     "via_until_clear": True,
     "shell_in_range": True,
+    "hand_retries": 0,
+    "goal_obstacle_clearance": 0.0,
 }
 
 
@@ -141,6 +143,16 @@ class PlannerParams:
             joint ranges (the article evaluates every possible posture of a shell); ``False``
             draws from the whole lattice shell and drops the draws outside the ranges, so that
             far shells, mostly outside, get few candidates.
+        hand_retries: when no arm posture grasps the object with the chosen hand (constraints
+            4-5 not met), try up to this many of the hand's next-best goals (stored finger
+            postures brought to the aperture window's middle, accepted by constraints 1-3,
+            cheapest first), each with the whole circle of the arm's exact grasps; in [0,
+            100]; 0 is the article's hand-then-arm order with no return to the hand.
+        goal_obstacle_clearance: distance the body keeps at the goal from the obstacles [m],
+            in [0, 0.02], where it exceeds ``goal_clearance`` (constraint 4): the digits
+            close from the goal and the servos settle there, and a digit that closes onto an
+            obstacle presses the hand into the object; 0 keeps ``goal_clearance`` alone (the
+            article's one clearance).
     """
 
     grain: float = 0.01
@@ -174,6 +186,8 @@ class PlannerParams:
     goal_object_clear: bool = True
     via_until_clear: bool = False
     shell_in_range: bool = False
+    hand_retries: int = 6
+    goal_obstacle_clearance: float = 0.003
 
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
@@ -226,6 +240,8 @@ class PlannerParams:
         v.integer("moment_halvings", self.moment_halvings, 0, 10)
         v.integer("min_moments", self.min_moments, 1, 100_000)
         v.integer("cascade_segments", self.cascade_segments, 1, 10)
+        v.integer("hand_retries", self.hand_retries, 0, 100)
+        v.in_range("goal_obstacle_clearance", self.goal_obstacle_clearance, 0.0, 0.02, unit="m")
 
     @classmethod
     def physical(cls, **overrides: object) -> PlannerParams:
