@@ -200,7 +200,33 @@ class HandClear(Requirement):
         return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
 
 
-class ApertureMatch(Requirement):
+class _PadsRequirement(Requirement):
+    """A requirement on where the two pads lie, valued from their positions (the batch's
+    pads, memoised); ``ranked``: every value satisfies it, the smallest miss wins."""
+
+    arm: Arm
+    ranked: bool
+
+    def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
+        if self.ranked:
+            return np.ones(np.shape(values), dtype=bool)
+        return super().satisfied(values)
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._values(*_batch_pads(self.arm, postures))
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*_rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+
+class ApertureMatch(_PadsRequirement):
     """Constraint 2: the pads' distance equals the object's width, within a window.
 
     The window is one-sided, ``[width + low, width + high]``: the pads end just clear of
@@ -227,19 +253,6 @@ class ApertureMatch(Requirement):
     ) -> None:
         self.arm, self.width, self.low, self.high = arm, width, low, high
         self.ranked = bool(ranked)
-
-    def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if self.ranked:
-            return np.ones(np.shape(values), dtype=bool)
-        return super().satisfied(values)
-
-    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self._values(*_batch_pads(self.arm, postures))
-
-    def evaluate_rows(
-        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
-    ) -> NDArray[np.float64]:
-        return self._values(*_rows_pads(self.arm, postures, rows))
 
     def _values(
         self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
@@ -326,7 +339,7 @@ class BodyClear(Requirement):
         return out
 
 
-class GraspOnTarget(Requirement):
+class GraspOnTarget(_PadsRequirement):
     """Constraint 5: the wrist placed so the pads' midpoint lands on the object's centre.
 
     For a box or a mesh the pads must also lie along the chosen grasp axis: the pad line's
@@ -357,19 +370,6 @@ class GraspOnTarget(Requirement):
         self.arm, self.centre, self.tolerance = arm, np.asarray(centre), tolerance
         self.direction, self.lever = direction, lever
         self.ranked = bool(ranked)
-
-    def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if self.ranked:
-            return np.ones(np.shape(values), dtype=bool)
-        return super().satisfied(values)
-
-    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self._values(*_batch_pads(self.arm, postures))
-
-    def evaluate_rows(
-        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
-    ) -> NDArray[np.float64]:
-        return self._values(*_rows_pads(self.arm, postures, rows))
 
     def _values(
         self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
