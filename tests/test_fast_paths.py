@@ -101,23 +101,28 @@ def test_shells_are_the_offsets_times_the_steps_bit_for_bit(fig11) -> None:
         assert _bits(got) == _bits(want)
 
 
+def _random_shell(arm, centre, t: int, budget: int, rng: np.random.Generator) -> np.ndarray:
+    """A shell of a random size around ``centre`` on the 1 % lattice, moving the fingers,
+    the arm or all nine joints by turns (``t % 3``)."""
+    active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+    return shell(
+        centre,
+        int(rng.integers(1, 12)),
+        lattice_dims(active, False),
+        0.01 * arm.span,
+        arm.lower,
+        arm.upper,
+        budget,
+        rng,
+    )
+
+
 def test_the_pads_of_a_few_rows_are_those_of_the_whole_batch(fig11) -> None:
     arm = fig11[0].arm
     rng = np.random.default_rng(4)
     differ = 0
     for t in range(200):
-        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
-        centre = rng.uniform(arm.lower, arm.upper)
-        batch = shell(
-            centre,
-            int(rng.integers(1, 12)),
-            lattice_dims(active, False),
-            0.01 * arm.span,
-            arm.lower,
-            arm.upper,
-            1024,
-            rng,
-        )
+        batch = _random_shell(arm, rng.uniform(arm.lower, arm.upper), t, 1024, rng)
         if len(batch) < 4:
             continue
         index, thumb = arm.pads(batch)
@@ -243,18 +248,8 @@ def test_cheap_levels_value_rows_as_within_the_whole_batch(fig11) -> None:
     ]
     rng = np.random.default_rng(7)
     for t in range(120):
-        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
         centre = np.clip(plan.goal + rng.normal(0.0, 0.1, 9), arm.lower, arm.upper)
-        batch = shell(
-            centre,
-            int(rng.integers(1, 12)),
-            lattice_dims(active, False),
-            0.01 * arm.span,
-            arm.lower,
-            arm.upper,
-            512,
-            rng,
-        )
+        batch = _random_shell(arm, centre, t, 512, rng)
         if len(batch) < 4:
             continue
         for c in levels:
