@@ -171,3 +171,31 @@ def test_bad_grip_rate_and_sleep() -> None:
     with pytest.raises(InvalidInputError, match="sleep"):
         ReplayParams(sleep="yes")  # type: ignore[arg-type]
     assert ReplayParams(grip_rate=125.0).grip_periods == 4
+
+
+def test_logged_contact_forces_are_mujocos_contact_forces(
+    case: tuple[Scene, Trajectory],
+) -> None:
+    # The log keeps each sample's constraint forces and decodes the normal forces at the
+    # end; each must be what mj_contactForce says for that contact at that moment, bit for
+    # bit, through the touch, the squeeze and the transport.
+    scene, traj = case
+    run = _Replay(scene, traj, ReplayParams())
+    run.reach()
+    close_end = run.close()
+    expected: dict[int, list[float]] = {}
+    out = np.zeros(6)
+    for _ in range(60):
+        run.run_steps(1)
+        run.record()
+        forces = []
+        for i in range(run.d.ncon):
+            mujoco.mj_contactForce(run.m, run.d, i, out)
+            forces.append(float(out[0]))
+        expected[run.n - 1] = forces
+    rec = run.finish(close_end, float(run.d.time))
+    log = rec.contacts
+    assert sum(len(f) for f in expected.values()) > 100
+    for i, forces in expected.items():
+        assert [c.force for c in log[i]] == forces
+    assert any(f > 0 for fs in expected.values() for f in fs)

@@ -180,6 +180,44 @@ class ReplayParams:
         return _multiple("sample_rate", self.sample_rate, self.timestep)
 
 
+def _normal_forces(
+    efc_force: NDArray[np.float64],
+    address: NDArray[np.int64],
+    dim: NDArray[np.int32],
+    pyramidal: bool,
+) -> NDArray[np.float64]:
+    """Each contact's normal force [N] from its constraint forces, as ``mj_contactForce``
+    decodes them (the same sums in the same order, so the same bits).
+
+    Args:
+        efc_force: the logged constraint forces, shape (e,).
+        address: where each contact's rows begin in ``efc_force`` (-1: no rows), shape (k,).
+        dim: each contact's dimension, shape (k,).
+        pyramidal: MuJoCo's pyramidal friction cone (else elliptic: the first row is the
+            normal force).
+
+    Returns:
+        Shape (k,).
+    """
+    out = np.zeros(len(address))
+    has = address >= 0
+    if not has.any():
+        return out
+    adr = address[has]
+    if not pyramidal:
+        out[has] = efc_force[adr]
+        return out
+    # A pyramid's normal force is the sum of its 2 (dim - 1) edge forces, from the first
+    # (a frictionless contact, dim 1, has one row: the normal force).
+    rows = np.where(dim[has] == 1, 1, 2 * (dim[has] - 1))
+    acc = np.zeros(len(adr))
+    for j in range(int(rows.max())):
+        on = j < rows
+        acc[on] += efc_force[adr[on] + j]
+    out[has] = acc
+    return out
+
+
 class _Replay:
     """One replay's mutable state: the model copy, the data and the growing record."""
 
@@ -244,7 +282,15 @@ class _Replay:
         ccap = 8 * cap
         self._con_geom = np.empty((ccap, 2), dtype=np.int32)
         self._con_dist = np.empty(ccap)
-        self._con_force = np.empty((ccap, 6))  # mj_contactForce's frame: normal first
+        # Per contact, where its constraint rows begin among its sample's constraint forces
+        # (-1: none), where that sample's forces begin in their flat log, and its
+        # dimension; the normal forces are decoded from them once, at the end
+        # (:func:`_normal_forces`), as mj_contactForce would.
+        self._con_efc = np.empty(ccap, dtype=np.int64)
+        self._con_base = np.empty(ccap, dtype=np.int64)
+        self._con_dim = np.empty(ccap, dtype=np.int32)
+        self._ne = 0
+        self._efc = np.empty(8 * ccap)
         # Which pad's phalanx each geom belongs to (-1: neither).
         self._pad_of = np.full(m.ngeom, -1, dtype=np.int64)
         for k, geoms in enumerate(self.pad_geoms):
@@ -255,6 +301,8 @@ class _Replay:
             (np.array(c), np.array(self.vadr[list(c)]), self.kp[list(c)]) for c in _CHAINS
         )
         self._force = np.zeros(6)
+        self._direction = np.zeros(3)
+        self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._ctrl_view = self.d.ctrl[:9]
         self._site_xpos = self.d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
         self._jac = np.zeros((3, m.nv))
@@ -290,6 +338,18 @@ class _Replay:
         cs, ss = self.p.control_steps, self.sample_steps
         view = self._ctrl_view
         step = self.step
+        record, mj_step = self.record, mujoco.mj_step
+        if cs == 1:
+            # One physics step per control period (the default rates): the leanest loop.
+            for ctrl in ctrls:
+                self.ctrl = ctrl
+                view[:] = ctrl
+                if step % ss == 0:
+                    record()
+                mj_step(m, d)
+                step += 1
+            self.step = step
+            return
         for ctrl in ctrls:
             self.ctrl = ctrl
             view[:] = ctrl
@@ -383,14 +443,20 @@ class _Replay:
         if n:
             if t + n > len(self._con_dist):
                 size = 2 * (t + n)
-                for name in ("_con_geom", "_con_dist", "_con_force"):
+                for name in ("_con_geom", "_con_dist", "_con_efc", "_con_base", "_con_dim"):
                     setattr(self, name, self._grown(getattr(self, name), size))
             contact = d.contact
-            self._con_geom[t : t + n] = contact.geom[:n]
-            self._con_dist[t : t + n] = contact.dist[:n]
-            force = self._con_force
-            for k in range(n):
-                mujoco.mj_contactForce(m, d, k, force[t + k])
+            self._con_geom[t : t + n] = contact.geom
+            self._con_dist[t : t + n] = contact.dist
+            self._con_dim[t : t + n] = contact.dim
+            self._con_efc[t : t + n] = contact.efc_address
+            ne, e = d.nefc, self._ne
+            self._con_base[t : t + n] = e
+            if ne:
+                if e + ne > len(self._efc):
+                    self._efc = self._grown(self._efc, 2 * (e + ne))
+                self._efc[e : e + ne] = d.efc_force
+                self._ne = e + ne
             t += n
             self._nc = t
         self._con_start[i + 1] = t
@@ -558,9 +624,10 @@ class _Replay:
         out = base.copy()
         jac = self._jac
         f = self.p.grip_force * self._grip_level
+        direction = self._direction
         for k, (idx, dofs, kp) in enumerate(self._chain_cols):
             hit = hits[k]
-            direction = np.zeros(3)
+            direction[2] = 0.0
             if hit is None:
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
                 direction[:2] = self._grip_line if k == 0 else -self._grip_line
@@ -695,7 +762,8 @@ class _Replay:
         write the grip's digit targets into ``rows`` (in place), shape (k, 9)."""
         _, force, hits = self.pad_state()
         self._grip_follow_load(force)
-        rows[:, fingers] = self._grip_ctrl(self._grip_base, hits)[fingers]
+        ctrl = self._grip_ctrl(self._grip_base, hits)
+        rows[:, fingers] = ctrl[fingers]
 
     def _grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """The pads' midpoint (x, y) [m] at ``posture`` (planar kinematics)."""
@@ -748,7 +816,13 @@ class _Replay:
         nc = int(start[-1])
         geom = self._con_geom[:nc].copy()
         dist = self._con_dist[:nc].copy()
-        force = self._con_force[:nc, 0].copy()
+        efc = self._con_efc[:nc]
+        force = _normal_forces(
+            self._efc[: self._ne],
+            np.where(efc >= 0, efc + self._con_base[:nc], -1),
+            self._con_dim[:nc],
+            self._pyramidal,
+        )
         touch, pad_force = self._pad_contacts(start, geom, dist, force)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
