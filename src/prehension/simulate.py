@@ -296,12 +296,14 @@ class _Replay:
         for k, geoms in enumerate(self.pad_geoms):
             self._pad_of[list(geoms)] = k
         self._pad_of_list: list[int] = self._pad_of.tolist()
+        self._body_of: list[int] = m.geom_bodyid.tolist()
         # Per digit chain: its joints, their dofs and their servo gains.
         self._chain_cols = tuple(
             (np.array(c), np.array(self.vadr[list(c)]), self.kp[list(c)]) for c in _CHAINS
         )
         self._force = np.zeros(6)
         self._direction = np.zeros(3)
+        self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._ctrl_view = self.d.ctrl[:9]
         self._site_xpos = self.d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
@@ -407,15 +409,17 @@ class _Replay:
                 deepest[k] = di
                 best[k] = i
         hits: list[PadHit | None] = [None, None]
-        for k, i in enumerate(best):
-            if i < 0:
-                continue
-            g1, g2 = geom[i]
-            normal = np.array(contact.frame[i, :3])  # MuJoCo's normal points from geom1 to geom2
-            if g1 == obj:
-                normal = -normal
-            other = g2 if g1 == obj else g1
-            hits[k] = (np.array(contact.pos[i]), normal, int(self.m.geom_bodyid[other]))
+        if best[0] >= 0 or best[1] >= 0:
+            frame, pos = contact.frame, contact.pos
+            for k, i in enumerate(best):
+                if i < 0:
+                    continue
+                g1, g2 = geom[i]
+                normal = frame[i, :3].copy()  # MuJoCo's normal points from geom1 to geom2
+                if g1 == obj:
+                    normal = -normal
+                other = g2 if g1 == obj else g1
+                hits[k] = (pos[i].copy(), normal, self._body_of[other])
         return touch, np.array(force), (hits[0], hits[1])
 
     @staticmethod
@@ -546,30 +550,31 @@ class _Replay:
         touched = np.zeros(2, dtype=bool)
         hold = self.ctrl.copy()
         jac = np.zeros((3, m.nv))
+        site_xpos = d.site_xpos
+        i_pad, t_pad = self.pad_sites
+        chains = [(list(c), self.qadr[list(c)], self.vadr[list(c)]) for c in _CHAINS]
+        bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
+        speed = p.close_speed
         while d.time < t_end - 1e-9 and not touched.all():
             touch, _, _ = self.pad_state()
             ctrl = self.ctrl.copy()
-            pads = d.site_xpos[list(self.pad_sites), :2]
-            line = pads[1] - pads[0]
-            width = float(np.linalg.norm(line))
+            line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
+            width = math.sqrt(float(line.dot(line)))  # np.linalg.norm's sum, the same bits
             u = line / max(width, 1e-9)
-            for k, chain in enumerate(_CHAINS):
+            for k, (idx, qadr, vadr) in enumerate(chains):
                 if touched[k]:
                     continue
                 if touch[k]:
                     touched[k] = True
-                    hold[list(chain)] = d.qpos[self.qadr[list(chain)]]
-                    ctrl[list(chain)] = hold[list(chain)]
+                    hold[idx] = d.qpos[qadr]
+                    ctrl[idx] = hold[idx]
                     continue
-                idx = list(chain)
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
+                here = ctrl[idx]
                 step = self._limited_step(
-                    jac[:2][:, self.vadr[idx]],
-                    (u if k == 0 else -u) * p.close_speed * dt,
-                    ctrl[idx],
-                    idx,
+                    jac[:2][:, vadr], (u if k == 0 else -u) * speed * dt, here, idx
                 )
-                ctrl[idx] = np.clip(ctrl[idx] + step, self.lower[idx], self.upper[idx])
+                ctrl[idx] = np.clip(here + step, *bounds[k])
             self._set_ctrl(ctrl)
             self.run_steps(cs)
         # Squeeze: press each pad along the pad line with the grip force.
@@ -649,14 +654,20 @@ class _Replay:
     ) -> NDArray[np.float64]:
         """Joint step (damped least squares) moving a pad by ``dx`` [m]; joints whose target
         sits at a limit the step would pass are frozen and the rest re-solved."""
+        lower, upper = self.lower[idx], self.upper[idx]
+        damp = self._damp
+        # The first try moves every joint; most steps pass no limit and end there.
+        dq = j.T @ np.linalg.solve(j @ j.T + damp, dx)
+        at_low, at_high = ctrl <= lower + 1e-9, ctrl >= upper - 1e-9
+        if not ((at_low & (dq < 0)) | (at_high & (dq > 0))).any():
+            return dq
         free = np.ones(len(idx), dtype=bool)
-        dq = np.zeros(len(idx))
         for _ in range(len(idx)):
             jf = j[:, free]
             dq = np.zeros(len(idx))
-            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + 1e-6 * np.eye(2), dx)
-            lo = (ctrl <= self.lower[idx] + 1e-9) & (dq < 0)
-            hi = (ctrl >= self.upper[idx] - 1e-9) & (dq > 0)
+            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + damp, dx)
+            lo = at_low & (dq < 0)
+            hi = at_high & (dq > 0)
             blocked = (lo | hi) & free
             if not blocked.any():
                 break
