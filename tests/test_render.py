@@ -365,3 +365,20 @@ def test_simplified_traces_pass_within_the_tolerance_of_every_sample() -> None:
     # A straight path alone keeps its ends only; a zero tolerance keeps every bend.
     np.testing.assert_array_equal(simplify_paths((straight,), 2e-4), [0, 160])
     assert len(simplify_paths((wiggle,), 0.0)) > len(keep)
+
+
+def test_the_video_shows_the_rendered_frames_upright(scene, record, tmp_path: Path) -> None:
+    # The encoder gets the frames bottom row first and flips them: each decoded frame is
+    # the frame the renderer shows (within the lossy coding), not its mirror image.
+    settings = RenderSettings(width=160, height=120, camera="oblique", fps=10.0, samples=0)
+    frames = render_frames(scene, record, settings)
+    path = render_video(scene, record, tmp_path / "upright.mp4", settings, progress=False)
+    reader = imageio.get_reader(str(path), format="FFMPEG")
+    try:
+        decoded = np.stack([f for f in reader])
+    finally:
+        reader.close()
+    assert decoded.shape == frames.shape
+    err = np.abs(decoded.astype(int) - frames).mean()
+    mirrored = np.abs(decoded.astype(int) - frames[:, ::-1]).mean()
+    assert err < 4.0 and mirrored > 4 * err, (err, mirrored)

@@ -173,7 +173,7 @@ class _FrameSource:
     def close(self) -> None:
         self.renderer.close()
 
-    def render(self, poses: _Poses, k: int) -> NDArray[np.uint8]:
+    def _update(self, poses: _Poses, k: int) -> mujoco.Renderer:
         _pose_data(self.scene, self.model, self.data, poses, k)
         r = self.renderer
         r.update_scene(self.data, camera=self.camera, scene_option=self.option)
@@ -182,8 +182,33 @@ class _FrameSource:
                 r.scene, float(poses.time[k]), (poses.index_pad[k], poses.thumb_pad[k])
             )
         _set_flags(r, self.settings)
+        return r
+
+    def render(self, poses: _Poses, k: int) -> NDArray[np.uint8]:
+        """Frame ``k`` of ``poses``, a new (height, width, 3) uint8 array, top row first."""
+        r = self._update(poses, k)
         try:
             return np.asarray(r.render(), dtype=np.uint8)
+        except mujoco.FatalError as exc:  # pragma: no cover - a context lost mid-render
+            raise _render_error(exc) from exc
+
+    def render_bottom_up(self, poses: _Poses, k: int, out: NDArray[np.uint8]) -> None:
+        """Frame ``k`` read straight into ``out`` (height, width, 3), uint8, C-contiguous, in
+        OpenGL's row order: the bottom row first (what :meth:`render` returns upside down).
+
+        Skips the renderer's flip, a copy of the frame through a temporary, and its new
+        array; a video's encoder flips the rows instead.  Falls back to :meth:`render` where
+        the renderer does not expose its GL context (another MuJoCo version).
+        """
+        r = self._update(poses, k)
+        gl, rect, context = (getattr(r, a, None) for a in ("_gl_context", "_rect", "_mjr_context"))
+        try:
+            if gl is None or rect is None or context is None:
+                out[:] = np.asarray(r.render(), dtype=np.uint8)[::-1]
+                return
+            gl.make_current()
+            mujoco.mjr_render(rect, r.scene, context)
+            mujoco.mjr_readPixels(out, None, rect, context)
         except mujoco.FatalError as exc:  # pragma: no cover - a context lost mid-render
             raise _render_error(exc) from exc
 

@@ -1,4 +1,5 @@
-"""Video writing: frames rendered on the main thread, encoded to H.264 on a writer thread."""
+"""Video writing: frames rendered on the main thread into a ring of reused buffers, encoded
+to H.264 on a writer thread."""
 
 from __future__ import annotations
 
@@ -69,7 +70,22 @@ class _Encoder(threading.Thread):
             codec="libx264",
             macro_block_size=2,
             ffmpeg_log_level="error",
-            output_params=["-preset", s.preset, "-crf", str(s.crf), "-movflags", "+faststart"],
+            # The frames come bottom row first (OpenGL's order, no flip on the renderer's
+            # side): ffmpeg's vflip turns them upright by walking the rows backwards.  One
+            # encoder thread: at about 3 ms a frame it keeps up with the renderer anyway, and
+            # spends less of the CPU the renderer shares with it than a thread pool does.
+            output_params=[
+                "-threads",
+                "1",
+                "-vf",
+                "vflip",
+                "-preset",
+                s.preset,
+                "-crf",
+                str(s.crf),
+                "-movflags",
+                "+faststart",
+            ],
         )
         gen.send(None)  # starts ffmpeg
         return gen
@@ -195,8 +211,17 @@ def render_video(
                 disable=None if progress else True,
                 leave=False,
             ) as bar:
+                # Frames are read into a ring of preallocated buffers: the queue holds at most
+                # queue_depth of them and the encoder one more, so the buffer rendered into
+                # is one the encoder has finished writing.
+                ring: list[NDArray[np.uint8]] = []
+                size = queue_depth + 2
                 for k in range(len(times)):
-                    encoder.put(source.render(poses, k))
+                    if len(ring) < size:
+                        ring.append(np.empty((settings.height, settings.width, 3), np.uint8))
+                    frame = ring[k % size]
+                    source.render_bottom_up(poses, k, frame)
+                    encoder.put(frame)
                     bar.update(1)
         finally:
             source.close()
