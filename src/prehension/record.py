@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,7 +53,7 @@ class ContactLog(Sequence[tuple[Contact, ...]]):
     def __init__(
         self,
         start: NDArray[np.int64],
-        geom: NDArray[np.int64],
+        geom: NDArray[np.integer[Any]],
         dist: NDArray[np.float64],
         force: NDArray[np.float64],
         names: Sequence[str],

@@ -33,14 +33,11 @@ from __future__ import annotations
 import copy
 import math
 import time as _time
-from dataclasses import dataclass
-from typing import Any, Literal
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension import validation as v
 from prehension.errors import InvalidInputError
 from prehension.model import (
     ARM_JOINTS,
@@ -51,10 +48,9 @@ from prehension.model import (
 )
 from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
+from prehension.replay_log import ReplayLog, pad_contacts
+from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.scene import Scene
-
-Feedforward = Literal["none", "lead", "inverse_dynamics"]
-FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
 
 #: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
 #: from the pad into the object, and the phalanx's body.
@@ -69,153 +65,6 @@ GRIP_LOAD_LIMIT = 3.0
 #: Gain of the grip-load coupling [1/s]: the grip level rises by this rate times the relative
 #: shortfall of the less loaded pad's force (0.2 a control period at 500 Hz).
 GRIP_LOAD_GAIN = 100.0
-
-
-def _multiple(field: str, rate: float, timestep: float, period: str = "time step") -> int:
-    """Periods ``timestep`` per period of ``rate``; the period must be a whole number of them."""
-    steps = 1.0 / (rate * timestep)
-    n = round(steps)
-    if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
-        raise InvalidInputError(
-            field,
-            f"1/{field} must be a whole multiple of the {period} {timestep:g} s "
-            f"(rates 1/(k*{timestep:g} s) for k >= 1, at most {1.0 / timestep:g} Hz); "
-            f"got {rate:g} Hz",
-        )
-    return n
-
-
-@dataclass(frozen=True)
-class ReplayParams:
-    """How the physics replay runs.
-
-    Attributes:
-        timestep: physics time step [s], in [0.0001, 0.005].  1 ms keeps the stiff pad
-            contacts (``solref`` 4 ms) stable with the implicit-fast integrator.
-        control_rate: rate at which actuator targets are updated [Hz]; ``1 / control_rate``
-            must be a whole number of time steps.
-        grip_rate: rate at which the grip controller reads the pads' contacts and recomputes
-            the digits' targets during the squeeze, the transport and the hold [Hz];
-            ``1 / grip_rate`` must be a whole number of control periods.  100 Hz is within
-            the rate at which people adjust their grip force (Johansson and Westling 1984:
-            the grip follows the load within about 100 ms); ``grip_rate = control_rate``
-            recomputes it every control period.
-        sample_rate: rate of the record [Hz]; ``1 / sample_rate`` must be a whole number of
-            time steps.
-        feedforward: ``"none"`` (targets are the planned angles), ``"lead"`` (targets lead by
-            ``kv/kp`` times the planned velocity) or ``"inverse_dynamics"`` (also adds the
-            planned movement's joint torques divided by ``kp``).
-        close_speed: speed at which each pad closes along the pad line before it touches the
-            object [m/s], in (0, 0.5].
-        close_duration: longest closing phase [s], in (0, 5]; the grip force is ramped up
-            over ``squeeze_duration`` once both pads touch, and the phase ends then.
-        squeeze_duration: time over which the grip force rises to ``grip_force`` [s].
-        grip_force: normal force each pad is commanded to press with [N], in (0, 20].
-        transport_displacement: displacement of the grasp point during transport (x, y) [m],
-            at most 0.15 m long; zero skips the movement (the hold remains).
-        transport_duration: length of the transport movement [s], in (0, 5].
-        hold_duration: hold at the end of the transport [s], in [0, 5].
-        sleep: let the object sleep while it rests untouched (MuJoCo's island sleeping,
-            ``mjENBL_SLEEP``): a resting object is frozen and its table contacts are neither
-            computed nor recorded until the hand touches it (the arm is actuated and never
-            sleeps; a contact with it wakes the object).  False: the object is simulated
-            at rest too.
-    """
-
-    timestep: float = 0.002
-    control_rate: float = 500.0
-    grip_rate: float = 100.0
-    sample_rate: float = 250.0
-    feedforward: Feedforward = "lead"
-    close_speed: float = 0.05
-    close_duration: float = 0.6
-    squeeze_duration: float = 0.15
-    grip_force: float = 4.0
-    transport_displacement: tuple[float, float] = (0.0, -0.05)
-    transport_duration: float = 0.5
-    hold_duration: float = 0.1
-    sleep: bool = True
-
-    def __post_init__(self) -> None:
-        v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
-        _multiple("control_rate", v.positive("control_rate", self.control_rate), self.timestep)
-        _multiple("sample_rate", v.positive("sample_rate", self.sample_rate), self.timestep)
-        _multiple(
-            "grip_rate",
-            v.positive("grip_rate", self.grip_rate),
-            self.control_steps * self.timestep,
-            "control period",
-        )
-        if not isinstance(self.sleep, bool):
-            raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
-        if self.feedforward not in FEEDFORWARDS:
-            raise InvalidInputError(
-                "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"
-            )
-        v.in_range("close_speed", self.close_speed, 0.0, 0.5, unit="m/s", low_open=True)
-        v.in_range("close_duration", self.close_duration, 0.0, 5.0, unit="s", low_open=True)
-        v.in_range("squeeze_duration", self.squeeze_duration, 0.0, 2.0, unit="s", low_open=True)
-        v.in_range("grip_force", self.grip_force, 0.0, 20.0, unit="N", low_open=True)
-        disp = v.vector("transport_displacement", self.transport_displacement, 2)
-        v.in_range("|transport_displacement|", float(np.linalg.norm(disp)), 0.0, 0.15, unit="m")
-        object.__setattr__(self, "transport_displacement", (float(disp[0]), float(disp[1])))
-        v.in_range("transport_duration", self.transport_duration, 0.0, 5.0, unit="s", low_open=True)
-        v.in_range("hold_duration", self.hold_duration, 0.0, 5.0, unit="s")
-
-    @property
-    def control_steps(self) -> int:
-        """Physics steps per control period."""
-        return _multiple("control_rate", self.control_rate, self.timestep)
-
-    @property
-    def grip_periods(self) -> int:
-        """Control periods per grip controller period."""
-        return _multiple(
-            "grip_rate", self.grip_rate, self.control_steps * self.timestep, "control period"
-        )
-
-    @property
-    def sample_steps(self) -> int:
-        """Physics steps per record sample."""
-        return _multiple("sample_rate", self.sample_rate, self.timestep)
-
-
-def _normal_forces(
-    efc_force: NDArray[np.float64],
-    address: NDArray[np.int64],
-    dim: NDArray[np.int32],
-    pyramidal: bool,
-) -> NDArray[np.float64]:
-    """Each contact's normal force [N] from its constraint forces, as ``mj_contactForce``
-    decodes them (the same sums in the same order, so the same bits).
-
-    Args:
-        efc_force: the logged constraint forces, shape (e,).
-        address: where each contact's rows begin in ``efc_force`` (-1: no rows), shape (k,).
-        dim: each contact's dimension, shape (k,).
-        pyramidal: MuJoCo's pyramidal friction cone (else elliptic: the first row is the
-            normal force).
-
-    Returns:
-        Shape (k,).
-    """
-    out = np.zeros(len(address))
-    has = address >= 0
-    if not has.any():
-        return out
-    adr = address[has]
-    if not pyramidal:
-        out[has] = efc_force[adr]
-        return out
-    # A pyramid's normal force is the sum of its 2 (dim - 1) edge forces, from the first
-    # (a frictionless contact, dim 1, has one row: the normal force).
-    rows = np.where(dim[has] == 1, 1, 2 * (dim[has] - 1))
-    acc = np.zeros(len(adr))
-    for j in range(int(rows.max())):
-        on = j < rows
-        acc[on] += efc_force[adr[on] + j]
-    out[has] = acc
-    return out
 
 
 class _Replay:
@@ -253,14 +102,6 @@ class _Replay:
         self.ctrl = np.array(trajectory.start, dtype=np.float64)
         self.phase = REACH
         self.step = 0
-        # The record grows in preallocated arrays (doubled when full): per sample one
-        # MuJoCo state row (time, qpos, qvel), the targets, the sites, the phase, and the
-        # contacts appended to flat arrays.
-        self._spec = int(
-            mujoco.mjtState.mjSTATE_TIME
-            | mujoco.mjtState.mjSTATE_QPOS
-            | mujoco.mjtState.mjSTATE_QVEL
-        )
         cap = 16 + int(
             (
                 trajectory.duration
@@ -272,25 +113,7 @@ class _Replay:
             * params.sample_rate
             * 1.1
         )
-        self.n = 0
-        self._state = np.empty((cap, mujoco.mj_stateSize(m, self._spec)))
-        self._target = np.empty((cap, 9))
-        self._sites = np.empty((cap, m.nsite, 3))
-        self._phase = np.empty(cap, dtype=np.int64)
-        self._con_start = np.zeros(cap + 1, dtype=np.int64)
-        self._nc = 0
-        ccap = 8 * cap
-        self._con_geom = np.empty((ccap, 2), dtype=np.int32)
-        self._con_dist = np.empty(ccap)
-        # Per contact, where its constraint rows begin among its sample's constraint forces
-        # (-1: none), where that sample's forces begin in their flat log, and its
-        # dimension; the normal forces are decoded from them once, at the end
-        # (:func:`_normal_forces`), as mj_contactForce would.
-        self._con_efc = np.empty(ccap, dtype=np.int64)
-        self._con_base = np.empty(ccap, dtype=np.int64)
-        self._con_dim = np.empty(ccap, dtype=np.int32)
-        self._ne = 0
-        self._efc = np.empty(8 * ccap)
+        self.log = ReplayLog(m, self.d, cap)
         # Which pad's phalanx each geom belongs to (-1: neither).
         self._pad_of = np.full(m.ngeom, -1, dtype=np.int64)
         for k, geoms in enumerate(self.pad_geoms):
@@ -304,9 +127,7 @@ class _Replay:
         self._force = np.zeros(6)
         self._direction = np.zeros(3)
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
-        self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._ctrl_view = self.d.ctrl[:9]
-        self._site_xpos = self.d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
         self._jac = np.zeros((3, m.nv))
         self._grip_base = np.array(trajectory.start, dtype=np.float64)
         self._grip_line = np.array([1.0, 0.0])
@@ -422,71 +243,15 @@ class _Replay:
                 hits[k] = (pos[i].copy(), normal, self._body_of[other])
         return touch, np.array(force), (hits[0], hits[1])
 
-    @staticmethod
-    def _grown(old: NDArray[Any], size: int) -> NDArray[Any]:
-        grown = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
-        grown[: len(old)] = old
-        return grown
+    @property
+    def n(self) -> int:
+        """Samples recorded so far."""
+        return self.log.n
 
     def record(self) -> None:
-        """Append one sample.  Contacts and forces are those of the last physics step (at
-        most one time step older than the state)."""
-        d, m = self.d, self.m
-        i = self.n
-        if i == len(self._state):
-            for name in ("_state", "_target", "_sites", "_phase"):
-                setattr(self, name, self._grown(getattr(self, name), 2 * i))
-            self._con_start = self._grown(self._con_start, 2 * i + 1)
-        mujoco.mj_getState(m, d, self._state[i], self._spec)
-        self._target[i] = self.ctrl
-        self._sites[i] = self._site_xpos
-        self._phase[i] = self.phase
-        self.n = i + 1
-        n = d.ncon
-        t = self._nc
-        if n:
-            if t + n > len(self._con_dist):
-                size = 2 * (t + n)
-                for name in ("_con_geom", "_con_dist", "_con_efc", "_con_base", "_con_dim"):
-                    setattr(self, name, self._grown(getattr(self, name), size))
-            contact = d.contact
-            self._con_geom[t : t + n] = contact.geom
-            self._con_dist[t : t + n] = contact.dist
-            self._con_dim[t : t + n] = contact.dim
-            self._con_efc[t : t + n] = contact.efc_address
-            ne, e = d.nefc, self._ne
-            self._con_base[t : t + n] = e
-            if ne:
-                if e + ne > len(self._efc):
-                    self._efc = self._grown(self._efc, 2 * (e + ne))
-                self._efc[e : e + ne] = d.efc_force
-                self._ne = e + ne
-            t += n
-            self._nc = t
-        self._con_start[i + 1] = t
-
-    def _pad_contacts(
-        self,
-        start: NDArray[np.int64],
-        geom: NDArray[np.int32],
-        dist: NDArray[np.float64],
-        force: NDArray[np.float64],
-    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-        """Per sample, whether each pad's phalanx touches the object (distance <= 0) and its
-        normal force on the object [N], shapes (n, 2), from the recorded contacts."""
-        n = len(start) - 1
-        touch = np.zeros((n, 2), dtype=bool)
-        pad_force = np.zeros((n, 2))
-        sample = np.repeat(np.arange(n), np.diff(start))
-        obj = self.obj
-        first = geom[:, 0] == obj
-        other = np.where(first, geom[:, 1], geom[:, 0])
-        pad = self._pad_of[other]
-        sel = np.flatnonzero((first | (geom[:, 1] == obj)) & (dist <= 0) & (pad >= 0))
-        touch[sample[sel], pad[sel]] = True
-        # In contact order, from 0, as a running sum per sample and pad.
-        np.add.at(pad_force, (sample[sel], pad[sel]), force[sel])
-        return touch, pad_force
+        """Append one sample (:meth:`ReplayLog.record`): the state, the present targets and
+        phase, the contacts of the last physics step."""
+        self.log.record(self.ctrl, self.phase)
 
     # -- phases -----------------------------------------------------------------------------
     def reach(self) -> None:
@@ -812,36 +577,27 @@ class _Replay:
 
     def finish(self, close_end: float, transport_end: float) -> Record:
         self.record()
-        n, m = self.n, self.m
-        state = self._state[:n]
+        log, m = self.log, self.m
+        n = log.n
+        state = log.state[:n]
         qpos = state[:, 1 : 1 + m.nq]
         qvel = state[:, 1 + m.nq : 1 + m.nq + m.nv]
         adr = self.scene.object_qpos_adr
-        sites_all = self._sites[:n]
+        sites_all = log.sites[:n]
         warnings = tuple(
             f"{name}: {int(self.d.warning[int(w)].number)}"
             for name, w in mujoco.mjtWarning.__members__.items()
             if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
         )
-        start = self._con_start[: n + 1].copy()
-        nc = int(start[-1])
-        geom = self._con_geom[:nc].copy()
-        dist = self._con_dist[:nc].copy()
-        efc = self._con_efc[:nc]
-        force = _normal_forces(
-            self._efc[: self._ne],
-            np.where(efc >= 0, efc + self._con_base[:nc], -1),
-            self._con_dim[:nc],
-            self._pyramidal,
-        )
-        touch, pad_force = self._pad_contacts(start, geom, dist, force)
+        start, geom, dist, force = log.contacts()
+        touch, pad_force = pad_contacts(start, geom, dist, force, self.obj, self._pad_of)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
             time=state[:, 0].copy(),
-            phase=self._phase[:n].copy(),
+            phase=log.phase[:n].copy(),
             qpos=qpos[:, self.qadr],
             qvel=qvel[:, self.vadr],
-            target=self._target[:n].copy(),
+            target=log.target[:n].copy(),
             sites={name: sites_all[:, i, :].copy() for i, name in enumerate(self.site_names)},
             object_pos=qpos[:, adr : adr + 3].copy(),
             object_quat=qpos[:, adr + 3 : adr + 7].copy(),
@@ -903,4 +659,4 @@ def realtime_factor(
     return float(rec.transport_end / max(wall, 1e-9))
 
 
-__all__ = ["FEEDFORWARDS", "ReplayParams", "realtime_factor", "replay"]
+__all__ = ["FEEDFORWARDS", "Feedforward", "ReplayParams", "realtime_factor", "replay"]

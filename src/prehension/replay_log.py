@@ -1,0 +1,192 @@
+"""The physics replay's growing record: per sample one MuJoCo state row, the actuator
+targets, the sites, the phase and every contact, in preallocated arrays (doubled when full).
+
+Contacts go to flat arrays: per contact its geoms, distance, dimension and where its
+constraint rows begin; per sample its constraint forces, copied in one piece.  The normal
+forces are decoded from them once, at the end, as ``mj_contactForce`` does
+(:func:`normal_forces`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+
+def normal_forces(
+    efc_force: NDArray[np.float64],
+    address: NDArray[np.int64],
+    dim: NDArray[np.int32],
+    pyramidal: bool,
+) -> NDArray[np.float64]:
+    """Each contact's normal force [N] from its constraint forces, as ``mj_contactForce``
+    decodes them (the same sums in the same order, so the same bits).
+
+    Args:
+        efc_force: the logged constraint forces, shape (e,).
+        address: where each contact's rows begin in ``efc_force`` (-1: no rows), shape (k,).
+        dim: each contact's dimension, shape (k,).
+        pyramidal: MuJoCo's pyramidal friction cone (else elliptic: the first row is the
+            normal force).
+
+    Returns:
+        Shape (k,).
+    """
+    out = np.zeros(len(address))
+    has = address >= 0
+    if not has.any():
+        return out
+    adr = address[has]
+    if not pyramidal:
+        out[has] = efc_force[adr]
+        return out
+    # A pyramid's normal force is the sum of its 2 (dim - 1) edge forces, from the first
+    # (a frictionless contact, dim 1, has one row: the normal force).
+    rows = np.where(dim[has] == 1, 1, 2 * (dim[has] - 1))
+    acc = np.zeros(len(adr))
+    for j in range(int(rows.max())):
+        on = j < rows
+        acc[on] += efc_force[adr[on] + j]
+    out[has] = acc
+    return out
+
+
+def _grown(old: NDArray[Any], size: int) -> NDArray[Any]:
+    grown = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
+    grown[: len(old)] = old
+    return grown
+
+
+def pad_contacts(
+    start: NDArray[np.int64],
+    geom: NDArray[np.int32],
+    dist: NDArray[np.float64],
+    force: NDArray[np.float64],
+    obj: int,
+    pad_of: NDArray[np.int64],
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Per sample, whether each pad's phalanx touches the object (distance <= 0) and its
+    normal force on the object [N], shapes (n, 2), from the recorded contacts.
+
+    Args:
+        start: where each sample's contacts begin, shape (n + 1,).
+        geom: the contacts' geoms, shape (k, 2).
+        dist: their distances [m], shape (k,).
+        force: their normal forces [N], shape (k,).
+        obj: the object's geom.
+        pad_of: which pad's phalanx each geom belongs to (-1: neither), shape (ngeom,).
+    """
+    n = len(start) - 1
+    touch = np.zeros((n, 2), dtype=bool)
+    pad_force = np.zeros((n, 2))
+    sample = np.repeat(np.arange(n), np.diff(start))
+    first = geom[:, 0] == obj
+    other = np.where(first, geom[:, 1], geom[:, 0])
+    pad = pad_of[other]
+    sel = np.flatnonzero((first | (geom[:, 1] == obj)) & (dist <= 0) & (pad >= 0))
+    touch[sample[sel], pad[sel]] = True
+    # In contact order, from 0, as a running sum per sample and pad.
+    np.add.at(pad_force, (sample[sel], pad[sel]), force[sel])
+    return touch, pad_force
+
+
+class ReplayLog:
+    """The samples of one replay, appended by :meth:`record`.
+
+    Args:
+        m: the replay's model.
+        d: its data (read at each :meth:`record`).
+        capacity: samples to allocate for (the arrays double when full).
+    """
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, capacity: int) -> None:
+        self.m, self.d = m, d
+        self.spec = int(
+            mujoco.mjtState.mjSTATE_TIME
+            | mujoco.mjtState.mjSTATE_QPOS
+            | mujoco.mjtState.mjSTATE_QVEL
+        )
+        cap = capacity
+        self.n = 0
+        self.state = np.empty((cap, mujoco.mj_stateSize(m, self.spec)))
+        self.target = np.empty((cap, 9))
+        self.sites = np.empty((cap, m.nsite, 3))
+        self.phase = np.empty(cap, dtype=np.int64)
+        self.con_start = np.zeros(cap + 1, dtype=np.int64)
+        self.nc = 0
+        ccap = 8 * cap
+        self.con_geom = np.empty((ccap, 2), dtype=np.int32)
+        self.con_dist = np.empty(ccap)
+        # Per contact, where its constraint rows begin among its sample's constraint forces
+        # (-1: none), where that sample's forces begin in their flat log, and its dimension.
+        self.con_efc = np.empty(ccap, dtype=np.int64)
+        self.con_base = np.empty(ccap, dtype=np.int64)
+        self.con_dim = np.empty(ccap, dtype=np.int32)
+        self.ne = 0
+        self.efc = np.empty(8 * ccap)
+        self._site_xpos = d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
+        self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+
+    def record(self, ctrl: NDArray[np.float64], phase: int) -> None:
+        """Append one sample: the state now, the targets ``ctrl`` (9,) [rad] and ``phase``.
+        Contacts and forces are those of the last physics step (at most one time step older
+        than the state)."""
+        d, m = self.d, self.m
+        i = self.n
+        if i == len(self.state):
+            for name in ("state", "target", "sites", "phase"):
+                setattr(self, name, _grown(getattr(self, name), 2 * i))
+            self.con_start = _grown(self.con_start, 2 * i + 1)
+        mujoco.mj_getState(m, d, self.state[i], self.spec)
+        self.target[i] = ctrl
+        self.sites[i] = self._site_xpos
+        self.phase[i] = phase
+        self.n = i + 1
+        n = d.ncon
+        t = self.nc
+        if n:
+            if t + n > len(self.con_dist):
+                size = 2 * (t + n)
+                for name in ("con_geom", "con_dist", "con_efc", "con_base", "con_dim"):
+                    setattr(self, name, _grown(getattr(self, name), size))
+            contact = d.contact
+            self.con_geom[t : t + n] = contact.geom
+            self.con_dist[t : t + n] = contact.dist
+            self.con_dim[t : t + n] = contact.dim
+            self.con_efc[t : t + n] = contact.efc_address
+            ne, e = d.nefc, self.ne
+            self.con_base[t : t + n] = e
+            if ne:
+                if e + ne > len(self.efc):
+                    self.efc = _grown(self.efc, 2 * (e + ne))
+                self.efc[e : e + ne] = d.efc_force
+                self.ne = e + ne
+            t += n
+            self.nc = t
+        self.con_start[i + 1] = t
+
+    def contacts(
+        self,
+    ) -> tuple[NDArray[np.int64], NDArray[np.int32], NDArray[np.float64], NDArray[np.float64]]:
+        """Every sample's contacts so far: where each sample's begin (n + 1,), their geoms
+        (k, 2), distances [m] (k,) and normal forces [N] (k,), as new arrays."""
+        n, nc = self.n, self.nc
+        efc = self.con_efc[:nc]
+        force = normal_forces(
+            self.efc[: self.ne],
+            np.where(efc >= 0, efc + self.con_base[:nc], -1),
+            self.con_dim[:nc],
+            self._pyramidal,
+        )
+        return (
+            self.con_start[: n + 1].copy(),
+            self.con_geom[:nc].copy(),
+            self.con_dist[:nc].copy(),
+            force,
+        )
+
+
+__all__ = ["ReplayLog", "normal_forces", "pad_contacts"]
