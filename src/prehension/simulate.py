@@ -39,6 +39,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from prehension.errors import InvalidInputError
+from prehension.grip_control import (
+    DIGIT_CHAINS,
+    GRIP_LOAD_GAIN,
+    GRIP_LOAD_LIMIT,
+    GripController,
+    PadHit,
+)
 from prehension.model import (
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -51,20 +58,6 @@ from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.scene import Scene
-
-#: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
-#: from the pad into the object, and the phalanx's body.
-PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
-
-#: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
-_CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
-
-#: Most the grip-load coupling may raise the squeeze, in multiples of the grip force.
-GRIP_LOAD_LIMIT = 3.0
-
-#: Gain of the grip-load coupling [1/s]: the grip level rises by this rate times the relative
-#: shortfall of the less loaded pad's force (0.2 a control period at 500 Hz).
-GRIP_LOAD_GAIN = 100.0
 
 
 class _Replay:
@@ -114,24 +107,21 @@ class _Replay:
             * 1.1
         )
         self.log = ReplayLog(m, self.d, cap)
-        # Which pad's phalanx each geom belongs to (-1: neither).
-        self._pad_of = np.full(m.ngeom, -1, dtype=np.int64)
-        for k, geoms in enumerate(self.pad_geoms):
-            self._pad_of[list(geoms)] = k
-        self._pad_of_list: list[int] = self._pad_of.tolist()
-        self._body_of: list[int] = m.geom_bodyid.tolist()
-        # Per digit chain: its joints, their dofs and their servo gains.
-        self._chain_cols = tuple(
-            (np.array(c), np.array(self.vadr[list(c)]), self.kp[list(c)]) for c in _CHAINS
+        self.grip = GripController(
+            m,
+            self.d,
+            self.obj,
+            self.pad_geoms,
+            self.pad_sites,
+            self.vadr,
+            self.kp,
+            params.grip_force,
+            params.grip_rate,
+            self.ctrl,
         )
-        self._force = np.zeros(6)
-        self._direction = np.zeros(3)
+        self._pad_of = self.grip.pad_of
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._ctrl_view = self.d.ctrl[:9]
-        self._jac = np.zeros((3, m.nv))
-        self._grip_base = np.array(trajectory.start, dtype=np.float64)
-        self._grip_line = np.array([1.0, 0.0])
-        self._grip_level = 0.0
 
         mujoco.mj_resetDataKeyframe(m, self.d, 0)
         self.d.qpos[self.qadr] = trajectory.start
@@ -187,62 +177,6 @@ class _Replay:
                 n -= k
         self.step = step
 
-    def pad_state(
-        self,
-    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], tuple[PadHit | None, PadHit | None]]:
-        """The pads on the object, from the contacts of the last physics step, in one pass.
-
-        Returns:
-            Whether each pad's phalanx touches the object (distance <= 0), shape (2,); its
-            normal force on the object [N], shape (2,), summed in contact order; and where
-            each touches it (:data:`PadHit`: the deepest contact within 0.1 mm; ``None``
-            without one).
-        """
-        touch = np.zeros(2, dtype=bool)
-        d = self.d
-        n = d.ncon
-        if n == 0:
-            return touch, np.zeros(2), (None, None)
-        contact = d.contact
-        # Plain lists: a grasp has a handful of contacts, where per-element NumPy costs more.
-        geom = contact.geom[:n].tolist()
-        dist = contact.dist[:n].tolist()
-        obj, pad_of = self.obj, self._pad_of_list
-        force = [0.0, 0.0]
-        deepest = [math.inf, math.inf]
-        best = [-1, -1]
-        for i in range(n):
-            g1, g2 = geom[i]
-            if g1 == obj:
-                k = pad_of[g2]
-            elif g2 == obj:
-                k = pad_of[g1]
-            else:
-                continue
-            if k < 0:
-                continue
-            di = dist[i]
-            if di <= 0:
-                touch[k] = True
-                mujoco.mj_contactForce(self.m, d, i, self._force)
-                force[k] += float(self._force[0])
-            if di <= 1e-4 and di < deepest[k]:
-                deepest[k] = di
-                best[k] = i
-        hits: list[PadHit | None] = [None, None]
-        if best[0] >= 0 or best[1] >= 0:
-            frame, pos = contact.frame, contact.pos
-            for k, i in enumerate(best):
-                if i < 0:
-                    continue
-                g1, g2 = geom[i]
-                normal = frame[i, :3].copy()  # MuJoCo's normal points from geom1 to geom2
-                if g1 == obj:
-                    normal = -normal
-                other = g2 if g1 == obj else g1
-                hits[k] = (pos[i].copy(), normal, self._body_of[other])
-        return touch, np.array(force), (hits[0], hits[1])
-
     @property
     def n(self) -> int:
         """Samples recorded so far."""
@@ -252,6 +186,12 @@ class _Replay:
         """Append one sample (:meth:`ReplayLog.record`): the state, the present targets and
         phase, the contacts of the last physics step."""
         self.log.record(self.ctrl, self.phase)
+
+    def pad_state(
+        self,
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], tuple[PadHit | None, PadHit | None]]:
+        """The pads on the object now (:meth:`GripController.pad_state`)."""
+        return self.grip.pad_state()
 
     # -- phases -----------------------------------------------------------------------------
     def reach(self) -> None:
@@ -317,7 +257,7 @@ class _Replay:
         jac = np.zeros((3, m.nv))
         site_xpos = d.site_xpos
         i_pad, t_pad = self.pad_sites
-        chains = [(list(c), self.qadr[list(c)], self.vadr[list(c)]) for c in _CHAINS]
+        chains = [(list(c), self.qadr[list(c)], self.vadr[list(c)]) for c in DIGIT_CHAINS]
         bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
         speed = p.close_speed
         while d.time < t_end - 1e-9 and not touched.all():
@@ -347,68 +287,19 @@ class _Replay:
         line = pads[1] - pads[0]
         u = line / max(float(np.linalg.norm(line)), 1e-9)
         base = self.ctrl.copy()
-        for k, chain in enumerate(_CHAINS):
+        for k, chain in enumerate(DIGIT_CHAINS):
             if touched[k]:
                 base[list(chain)] = hold[list(chain)]
-        self._grip_base = base
-        self._grip_line = u
+        grip = self.grip
+        grip.base = base
+        grip.line = u
         gp = p.grip_periods
         n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
         for i in range(1, n_sq + 1):
-            self._grip_level = float(main_fraction(i / n_sq)[0])
-            self._set_ctrl(self._grip_ctrl(base, self.pad_state()[2]))
+            grip.level = float(main_fraction(i / n_sq)[0])
+            self._set_ctrl(grip.targets(base, self.pad_state()[2]))
             self.run_steps(gp * cs)
         return float(d.time)
-
-    def _grip_follow_load(self, force: NDArray[np.float64]) -> None:
-        """Grip-load coupling: raise the squeeze while the less loaded pad presses with less
-        than the grip force, relax it back towards the grip force otherwise.
-
-        When the transport drags the object, one pad pushes it and the other unloads; with a
-        fixed squeeze the unloaded pad can leave the surface, and an object held by one pad
-        pivots on the table.  People raise their grip force with the load (Johansson and
-        Westling 1984); here the grip level is integrated from the shortfall of the smaller
-        pad force (``force``, the pads' normal forces [N]) at :data:`GRIP_LOAD_GAIN`, within
-        [1, :data:`GRIP_LOAD_LIMIT`] times the grip force.
-        """
-        short = (self.p.grip_force - float(force.min())) / self.p.grip_force
-        gain = GRIP_LOAD_GAIN / self.p.grip_rate
-        self._grip_level = min(max(self._grip_level + gain * short, 1.0), GRIP_LOAD_LIMIT)
-
-    def _grip_ctrl(
-        self, base: NDArray[np.float64], hits: tuple[PadHit | None, PadHit | None]
-    ) -> NDArray[np.float64]:
-        """Digit targets that press each pad on the object with the grip force (times the
-        current grip level), recomputed from the present contacts (``hits``, from
-        :meth:`pad_state`).
-
-        The joint torques ``J_c^T f n`` that a force ``f`` along the contact normal ``n`` at
-        the contact point needs (``J_c`` the digit's Jacobian at that point, MuJoCo's
-        ``mj_jac``) are asked of the position servos as target offsets ``tau / kp``.  Where a
-        digit has no contact, its pad site and the pad line stand in.  A Jacobian taken at
-        the pad site instead of the contact, and a direction along the pad line instead of the
-        normal, leave the pad pressing with the wrong lever arm: up to a third less force
-        than commanded when the object touches the phalanx away from the pad site.
-        """
-        m, d = self.m, self.d
-        out = base.copy()
-        jac = self._jac
-        f = self.p.grip_force * self._grip_level
-        direction = self._direction
-        for k, (idx, dofs, kp) in enumerate(self._chain_cols):
-            hit = hits[k]
-            direction[2] = 0.0
-            if hit is None:
-                mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                direction[:2] = self._grip_line if k == 0 else -self._grip_line
-            else:
-                point, normal, body = hit
-                direction[:2] = normal[:2]
-                direction /= max(math.sqrt(float(direction.dot(direction))), 1e-9)
-                mujoco.mj_jac(m, d, jac, None, point, body)
-            tau = jac[:, dofs].T @ (f * direction)
-            out[idx] = base[idx] + tau / kp
-        return out
 
     def _limited_step(
         self,
@@ -522,24 +413,16 @@ class _Replay:
         gp = p.grip_periods
         for j in range(0, n_move, gp):
             # Every grip period the grip follows the contacts as the object shifts in the
-            # hand, and rises with the load (see _grip_follow_load); the arm's targets change
-            # every control period.
-            self._grip_update(ctrls[j : j + gp], fingers)
+            # hand, and rises with the load (GripController.follow_load); the arm's
+            # targets change every control period.
+            self.grip.update(ctrls[j : j + gp], fingers)
             self.drive(ctrls[j : j + gp])
         n_hold = round(p.hold_duration / dt)
         for j in range(0, n_hold, gp):
-            self._grip_update(goal[None], fingers)
+            self.grip.update(goal[None], fingers)
             self._set_ctrl(goal)
             self.run_steps(min(gp, n_hold - j) * cs)
         return float(d.time)
-
-    def _grip_update(self, rows: NDArray[np.float64], fingers: list[int]) -> None:
-        """From the present contacts: follow the load (:meth:`_grip_follow_load`), then
-        write the grip's digit targets into ``rows`` (in place), shape (k, 9)."""
-        _, force, hits = self.pad_state()
-        self._grip_follow_load(force)
-        ctrl = self._grip_ctrl(self._grip_base, hits)
-        rows[:, fingers] = ctrl[fingers]
 
     def _grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """The pads' midpoint (x, y) [m] at ``posture`` (planar kinematics)."""
@@ -659,4 +542,13 @@ def realtime_factor(
     return float(rec.transport_end / max(wall, 1e-9))
 
 
-__all__ = ["FEEDFORWARDS", "Feedforward", "ReplayParams", "realtime_factor", "replay"]
+__all__ = [
+    "FEEDFORWARDS",
+    "GRIP_LOAD_GAIN",
+    "GRIP_LOAD_LIMIT",
+    "Feedforward",
+    "PadHit",
+    "ReplayParams",
+    "realtime_factor",
+    "replay",
+]
