@@ -71,12 +71,8 @@ class _Encoder(threading.Thread):
             macro_block_size=2,
             ffmpeg_log_level="error",
             # The frames come bottom row first (OpenGL's order, no flip on the renderer's
-            # side): ffmpeg's vflip turns them upright by walking the rows backwards.  One
-            # encoder thread: at about 3 ms a frame it keeps up with the renderer anyway, and
-            # spends less of the CPU the renderer shares with it than a thread pool does.
+            # side): ffmpeg's vflip turns them upright by walking the rows backwards.
             output_params=[
-                "-threads",
-                "1",
                 "-vf",
                 "vflip",
                 "-preset",
