@@ -33,15 +33,19 @@ from __future__ import annotations
 import copy
 import math
 import time as _time
-from dataclasses import dataclass
-from typing import Any, Literal
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension import validation as v
 from prehension.errors import InvalidInputError
+from prehension.grip_control import (
+    DIGIT_CHAINS,
+    GRIP_LOAD_GAIN,
+    GRIP_LOAD_LIMIT,
+    GripController,
+    PadHit,
+)
 from prehension.model import (
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -51,133 +55,9 @@ from prehension.model import (
 )
 from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
+from prehension.replay_log import ReplayLog, pad_contacts
+from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.scene import Scene
-
-Feedforward = Literal["none", "lead", "inverse_dynamics"]
-FEEDFORWARDS: tuple[str, ...] = ("none", "lead", "inverse_dynamics")
-
-#: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
-#: from the pad into the object, and the phalanx's body.
-PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
-
-#: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
-_CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
-
-#: Most the grip-load coupling may raise the squeeze, in multiples of the grip force.
-GRIP_LOAD_LIMIT = 3.0
-
-#: Gain of the grip-load coupling [1/s]: the grip level rises by this rate times the relative
-#: shortfall of the less loaded pad's force (0.2 a control period at 500 Hz).
-GRIP_LOAD_GAIN = 100.0
-
-
-def _multiple(field: str, rate: float, timestep: float, period: str = "time step") -> int:
-    """Periods ``timestep`` per period of ``rate``; the period must be a whole number of them."""
-    steps = 1.0 / (rate * timestep)
-    n = round(steps)
-    if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
-        raise InvalidInputError(
-            field,
-            f"1/{field} must be a whole multiple of the {period} {timestep:g} s "
-            f"(rates 1/(k*{timestep:g} s) for k >= 1, at most {1.0 / timestep:g} Hz); "
-            f"got {rate:g} Hz",
-        )
-    return n
-
-
-@dataclass(frozen=True)
-class ReplayParams:
-    """How the physics replay runs.
-
-    Attributes:
-        timestep: physics time step [s], in [0.0001, 0.005].  1 ms keeps the stiff pad
-            contacts (``solref`` 4 ms) stable with the implicit-fast integrator.
-        control_rate: rate at which actuator targets are updated [Hz]; ``1 / control_rate``
-            must be a whole number of time steps.
-        grip_rate: rate at which the grip controller reads the pads' contacts and recomputes
-            the digits' targets during the squeeze, the transport and the hold [Hz];
-            ``1 / grip_rate`` must be a whole number of control periods.  100 Hz is within
-            the rate at which people adjust their grip force (Johansson and Westling 1984:
-            the grip follows the load within about 100 ms); ``grip_rate = control_rate``
-            recomputes it every control period.
-        sample_rate: rate of the record [Hz]; ``1 / sample_rate`` must be a whole number of
-            time steps.
-        feedforward: ``"none"`` (targets are the planned angles), ``"lead"`` (targets lead by
-            ``kv/kp`` times the planned velocity) or ``"inverse_dynamics"`` (also adds the
-            planned movement's joint torques divided by ``kp``).
-        close_speed: speed at which each pad closes along the pad line before it touches the
-            object [m/s], in (0, 0.5].
-        close_duration: longest closing phase [s], in (0, 5]; the grip force is ramped up
-            over ``squeeze_duration`` once both pads touch, and the phase ends then.
-        squeeze_duration: time over which the grip force rises to ``grip_force`` [s].
-        grip_force: normal force each pad is commanded to press with [N], in (0, 20].
-        transport_displacement: displacement of the grasp point during transport (x, y) [m],
-            at most 0.15 m long; zero skips the movement (the hold remains).
-        transport_duration: length of the transport movement [s], in (0, 5].
-        hold_duration: hold at the end of the transport [s], in [0, 5].
-        sleep: let the object sleep while it rests untouched (MuJoCo's island sleeping,
-            ``mjENBL_SLEEP``): a resting object is frozen and its table contacts are neither
-            computed nor recorded until the hand touches it (the arm is actuated and never
-            sleeps; a contact with it wakes the object).  False: the object is simulated
-            at rest too.
-    """
-
-    timestep: float = 0.002
-    control_rate: float = 500.0
-    grip_rate: float = 100.0
-    sample_rate: float = 250.0
-    feedforward: Feedforward = "lead"
-    close_speed: float = 0.05
-    close_duration: float = 0.6
-    squeeze_duration: float = 0.15
-    grip_force: float = 4.0
-    transport_displacement: tuple[float, float] = (0.0, -0.05)
-    transport_duration: float = 0.5
-    hold_duration: float = 0.1
-    sleep: bool = True
-
-    def __post_init__(self) -> None:
-        v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
-        _multiple("control_rate", v.positive("control_rate", self.control_rate), self.timestep)
-        _multiple("sample_rate", v.positive("sample_rate", self.sample_rate), self.timestep)
-        _multiple(
-            "grip_rate",
-            v.positive("grip_rate", self.grip_rate),
-            self.control_steps * self.timestep,
-            "control period",
-        )
-        if not isinstance(self.sleep, bool):
-            raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
-        if self.feedforward not in FEEDFORWARDS:
-            raise InvalidInputError(
-                "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"
-            )
-        v.in_range("close_speed", self.close_speed, 0.0, 0.5, unit="m/s", low_open=True)
-        v.in_range("close_duration", self.close_duration, 0.0, 5.0, unit="s", low_open=True)
-        v.in_range("squeeze_duration", self.squeeze_duration, 0.0, 2.0, unit="s", low_open=True)
-        v.in_range("grip_force", self.grip_force, 0.0, 20.0, unit="N", low_open=True)
-        disp = v.vector("transport_displacement", self.transport_displacement, 2)
-        v.in_range("|transport_displacement|", float(np.linalg.norm(disp)), 0.0, 0.15, unit="m")
-        object.__setattr__(self, "transport_displacement", (float(disp[0]), float(disp[1])))
-        v.in_range("transport_duration", self.transport_duration, 0.0, 5.0, unit="s", low_open=True)
-        v.in_range("hold_duration", self.hold_duration, 0.0, 5.0, unit="s")
-
-    @property
-    def control_steps(self) -> int:
-        """Physics steps per control period."""
-        return _multiple("control_rate", self.control_rate, self.timestep)
-
-    @property
-    def grip_periods(self) -> int:
-        """Control periods per grip controller period."""
-        return _multiple(
-            "grip_rate", self.grip_rate, self.control_steps * self.timestep, "control period"
-        )
-
-    @property
-    def sample_steps(self) -> int:
-        """Physics steps per record sample."""
-        return _multiple("sample_rate", self.sample_rate, self.timestep)
 
 
 class _Replay:
@@ -215,14 +95,6 @@ class _Replay:
         self.ctrl = np.array(trajectory.start, dtype=np.float64)
         self.phase = REACH
         self.step = 0
-        # The record grows in preallocated arrays (doubled when full): per sample one
-        # MuJoCo state row (time, qpos, qvel), the targets, the sites, the phase, and the
-        # contacts appended to flat arrays.
-        self._spec = int(
-            mujoco.mjtState.mjSTATE_TIME
-            | mujoco.mjtState.mjSTATE_QPOS
-            | mujoco.mjtState.mjSTATE_QVEL
-        )
         cap = 16 + int(
             (
                 trajectory.duration
@@ -234,33 +106,22 @@ class _Replay:
             * params.sample_rate
             * 1.1
         )
-        self.n = 0
-        self._state = np.empty((cap, mujoco.mj_stateSize(m, self._spec)))
-        self._target = np.empty((cap, 9))
-        self._sites = np.empty((cap, m.nsite, 3))
-        self._phase = np.empty(cap, dtype=np.int64)
-        self._con_start = np.zeros(cap + 1, dtype=np.int64)
-        self._nc = 0
-        ccap = 8 * cap
-        self._con_geom = np.empty((ccap, 2), dtype=np.int32)
-        self._con_dist = np.empty(ccap)
-        self._con_force = np.empty((ccap, 6))  # mj_contactForce's frame: normal first
-        # Which pad's phalanx each geom belongs to (-1: neither).
-        self._pad_of = np.full(m.ngeom, -1, dtype=np.int64)
-        for k, geoms in enumerate(self.pad_geoms):
-            self._pad_of[list(geoms)] = k
-        self._pad_of_list: list[int] = self._pad_of.tolist()
-        # Per digit chain: its joints, their dofs and their servo gains.
-        self._chain_cols = tuple(
-            (np.array(c), np.array(self.vadr[list(c)]), self.kp[list(c)]) for c in _CHAINS
+        self.log = ReplayLog(m, self.d, cap)
+        self.grip = GripController(
+            m,
+            self.d,
+            self.obj,
+            self.pad_geoms,
+            self.pad_sites,
+            self.vadr,
+            self.kp,
+            params.grip_force,
+            params.grip_rate,
+            self.ctrl,
         )
-        self._force = np.zeros(6)
+        self._pad_of = self.grip.pad_of
+        self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._ctrl_view = self.d.ctrl[:9]
-        self._site_xpos = self.d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
-        self._jac = np.zeros((3, m.nv))
-        self._grip_base = np.array(trajectory.start, dtype=np.float64)
-        self._grip_line = np.array([1.0, 0.0])
-        self._grip_level = 0.0
 
         mujoco.mj_resetDataKeyframe(m, self.d, 0)
         self.d.qpos[self.qadr] = trajectory.start
@@ -290,6 +151,18 @@ class _Replay:
         cs, ss = self.p.control_steps, self.sample_steps
         view = self._ctrl_view
         step = self.step
+        record, mj_step = self.record, mujoco.mj_step
+        if cs == 1:
+            # One physics step per control period (the default rates): the leanest loop.
+            for ctrl in ctrls:
+                self.ctrl = ctrl
+                view[:] = ctrl
+                if step % ss == 0:
+                    record()
+                mj_step(m, d)
+                step += 1
+            self.step = step
+            return
         for ctrl in ctrls:
             self.ctrl = ctrl
             view[:] = ctrl
@@ -304,119 +177,21 @@ class _Replay:
                 n -= k
         self.step = step
 
+    @property
+    def n(self) -> int:
+        """Samples recorded so far."""
+        return self.log.n
+
+    def record(self) -> None:
+        """Append one sample (:meth:`ReplayLog.record`): the state, the present targets and
+        phase, the contacts of the last physics step."""
+        self.log.record(self.ctrl, self.phase)
+
     def pad_state(
         self,
     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], tuple[PadHit | None, PadHit | None]]:
-        """The pads on the object, from the contacts of the last physics step, in one pass.
-
-        Returns:
-            Whether each pad's phalanx touches the object (distance <= 0), shape (2,); its
-            normal force on the object [N], shape (2,), summed in contact order; and where
-            each touches it (:data:`PadHit`: the deepest contact within 0.1 mm; ``None``
-            without one).
-        """
-        touch = np.zeros(2, dtype=bool)
-        d = self.d
-        n = d.ncon
-        if n == 0:
-            return touch, np.zeros(2), (None, None)
-        contact = d.contact
-        # Plain lists: a grasp has a handful of contacts, where per-element NumPy costs more.
-        geom = contact.geom[:n].tolist()
-        dist = contact.dist[:n].tolist()
-        obj, pad_of = self.obj, self._pad_of_list
-        force = [0.0, 0.0]
-        deepest = [math.inf, math.inf]
-        best = [-1, -1]
-        for i in range(n):
-            g1, g2 = geom[i]
-            if g1 == obj:
-                k = pad_of[g2]
-            elif g2 == obj:
-                k = pad_of[g1]
-            else:
-                continue
-            if k < 0:
-                continue
-            di = dist[i]
-            if di <= 0:
-                touch[k] = True
-                mujoco.mj_contactForce(self.m, d, i, self._force)
-                force[k] += float(self._force[0])
-            if di <= 1e-4 and di < deepest[k]:
-                deepest[k] = di
-                best[k] = i
-        hits: list[PadHit | None] = [None, None]
-        for k, i in enumerate(best):
-            if i < 0:
-                continue
-            g1, g2 = geom[i]
-            normal = np.array(contact.frame[i, :3])  # MuJoCo's normal points from geom1 to geom2
-            if g1 == obj:
-                normal = -normal
-            other = g2 if g1 == obj else g1
-            hits[k] = (np.array(contact.pos[i]), normal, int(self.m.geom_bodyid[other]))
-        return touch, np.array(force), (hits[0], hits[1])
-
-    @staticmethod
-    def _grown(old: NDArray[Any], size: int) -> NDArray[Any]:
-        grown = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
-        grown[: len(old)] = old
-        return grown
-
-    def record(self) -> None:
-        """Append one sample.  Contacts and forces are those of the last physics step (at
-        most one time step older than the state)."""
-        d, m = self.d, self.m
-        i = self.n
-        if i == len(self._state):
-            for name in ("_state", "_target", "_sites", "_phase"):
-                setattr(self, name, self._grown(getattr(self, name), 2 * i))
-            self._con_start = self._grown(self._con_start, 2 * i + 1)
-        mujoco.mj_getState(m, d, self._state[i], self._spec)
-        self._target[i] = self.ctrl
-        self._sites[i] = self._site_xpos
-        self._phase[i] = self.phase
-        self.n = i + 1
-        n = d.ncon
-        t = self._nc
-        if n:
-            if t + n > len(self._con_dist):
-                size = 2 * (t + n)
-                for name in ("_con_geom", "_con_dist", "_con_force"):
-                    setattr(self, name, self._grown(getattr(self, name), size))
-            contact = d.contact
-            self._con_geom[t : t + n] = contact.geom[:n]
-            self._con_dist[t : t + n] = contact.dist[:n]
-            force = self._con_force
-            for k in range(n):
-                mujoco.mj_contactForce(m, d, k, force[t + k])
-            t += n
-            self._nc = t
-        self._con_start[i + 1] = t
-
-    def _pad_contacts(
-        self,
-        start: NDArray[np.int64],
-        geom: NDArray[np.int32],
-        dist: NDArray[np.float64],
-        force: NDArray[np.float64],
-    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-        """Per sample, whether each pad's phalanx touches the object (distance <= 0) and its
-        normal force on the object [N], shapes (n, 2), from the recorded contacts."""
-        n = len(start) - 1
-        touch = np.zeros((n, 2), dtype=bool)
-        pad_force = np.zeros((n, 2))
-        sample = np.repeat(np.arange(n), np.diff(start))
-        obj = self.obj
-        first = geom[:, 0] == obj
-        other = np.where(first, geom[:, 1], geom[:, 0])
-        pad = self._pad_of[other]
-        sel = np.flatnonzero((first | (geom[:, 1] == obj)) & (dist <= 0) & (pad >= 0))
-        touch[sample[sel], pad[sel]] = True
-        # In contact order, from 0, as a running sum per sample and pad.
-        np.add.at(pad_force, (sample[sel], pad[sel]), force[sel])
-        return touch, pad_force
+        """The pads on the object now (:meth:`GripController.pad_state`)."""
+        return self.grip.pad_state()
 
     # -- phases -----------------------------------------------------------------------------
     def reach(self) -> None:
@@ -480,30 +255,31 @@ class _Replay:
         touched = np.zeros(2, dtype=bool)
         hold = self.ctrl.copy()
         jac = np.zeros((3, m.nv))
+        site_xpos = d.site_xpos
+        i_pad, t_pad = self.pad_sites
+        chains = [(list(c), self.qadr[list(c)], self.vadr[list(c)]) for c in DIGIT_CHAINS]
+        bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
+        speed = p.close_speed
         while d.time < t_end - 1e-9 and not touched.all():
             touch, _, _ = self.pad_state()
             ctrl = self.ctrl.copy()
-            pads = d.site_xpos[list(self.pad_sites), :2]
-            line = pads[1] - pads[0]
-            width = float(np.linalg.norm(line))
+            line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
+            width = math.sqrt(float(line.dot(line)))  # np.linalg.norm's sum, the same bits
             u = line / max(width, 1e-9)
-            for k, chain in enumerate(_CHAINS):
+            for k, (idx, qadr, vadr) in enumerate(chains):
                 if touched[k]:
                     continue
                 if touch[k]:
                     touched[k] = True
-                    hold[list(chain)] = d.qpos[self.qadr[list(chain)]]
-                    ctrl[list(chain)] = hold[list(chain)]
+                    hold[idx] = d.qpos[qadr]
+                    ctrl[idx] = hold[idx]
                     continue
-                idx = list(chain)
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
+                here = ctrl[idx]
                 step = self._limited_step(
-                    jac[:2][:, self.vadr[idx]],
-                    (u if k == 0 else -u) * p.close_speed * dt,
-                    ctrl[idx],
-                    idx,
+                    jac[:2][:, vadr], (u if k == 0 else -u) * speed * dt, here, idx
                 )
-                ctrl[idx] = np.clip(ctrl[idx] + step, self.lower[idx], self.upper[idx])
+                ctrl[idx] = np.clip(here + step, *bounds[k])
             self._set_ctrl(ctrl)
             self.run_steps(cs)
         # Squeeze: press each pad along the pad line with the grip force.
@@ -511,67 +287,19 @@ class _Replay:
         line = pads[1] - pads[0]
         u = line / max(float(np.linalg.norm(line)), 1e-9)
         base = self.ctrl.copy()
-        for k, chain in enumerate(_CHAINS):
+        for k, chain in enumerate(DIGIT_CHAINS):
             if touched[k]:
                 base[list(chain)] = hold[list(chain)]
-        self._grip_base = base
-        self._grip_line = u
+        grip = self.grip
+        grip.base = base
+        grip.line = u
         gp = p.grip_periods
         n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
         for i in range(1, n_sq + 1):
-            self._grip_level = float(main_fraction(i / n_sq)[0])
-            self._set_ctrl(self._grip_ctrl(base, self.pad_state()[2]))
+            grip.level = float(main_fraction(i / n_sq)[0])
+            self._set_ctrl(grip.targets(base, self.pad_state()[2]))
             self.run_steps(gp * cs)
         return float(d.time)
-
-    def _grip_follow_load(self, force: NDArray[np.float64]) -> None:
-        """Grip-load coupling: raise the squeeze while the less loaded pad presses with less
-        than the grip force, relax it back towards the grip force otherwise.
-
-        When the transport drags the object, one pad pushes it and the other unloads; with a
-        fixed squeeze the unloaded pad can leave the surface, and an object held by one pad
-        pivots on the table.  People raise their grip force with the load (Johansson and
-        Westling 1984); here the grip level is integrated from the shortfall of the smaller
-        pad force (``force``, the pads' normal forces [N]) at :data:`GRIP_LOAD_GAIN`, within
-        [1, :data:`GRIP_LOAD_LIMIT`] times the grip force.
-        """
-        short = (self.p.grip_force - float(force.min())) / self.p.grip_force
-        gain = GRIP_LOAD_GAIN / self.p.grip_rate
-        self._grip_level = min(max(self._grip_level + gain * short, 1.0), GRIP_LOAD_LIMIT)
-
-    def _grip_ctrl(
-        self, base: NDArray[np.float64], hits: tuple[PadHit | None, PadHit | None]
-    ) -> NDArray[np.float64]:
-        """Digit targets that press each pad on the object with the grip force (times the
-        current grip level), recomputed from the present contacts (``hits``, from
-        :meth:`pad_state`).
-
-        The joint torques ``J_c^T f n`` that a force ``f`` along the contact normal ``n`` at
-        the contact point needs (``J_c`` the digit's Jacobian at that point, MuJoCo's
-        ``mj_jac``) are asked of the position servos as target offsets ``tau / kp``.  Where a
-        digit has no contact, its pad site and the pad line stand in.  A Jacobian taken at
-        the pad site instead of the contact, and a direction along the pad line instead of the
-        normal, leave the pad pressing with the wrong lever arm: up to a third less force
-        than commanded when the object touches the phalanx away from the pad site.
-        """
-        m, d = self.m, self.d
-        out = base.copy()
-        jac = self._jac
-        f = self.p.grip_force * self._grip_level
-        for k, (idx, dofs, kp) in enumerate(self._chain_cols):
-            hit = hits[k]
-            direction = np.zeros(3)
-            if hit is None:
-                mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                direction[:2] = self._grip_line if k == 0 else -self._grip_line
-            else:
-                point, normal, body = hit
-                direction[:2] = normal[:2]
-                direction /= max(math.sqrt(float(direction.dot(direction))), 1e-9)
-                mujoco.mj_jac(m, d, jac, None, point, body)
-            tau = jac[:, dofs].T @ (f * direction)
-            out[idx] = base[idx] + tau / kp
-        return out
 
     def _limited_step(
         self,
@@ -582,14 +310,20 @@ class _Replay:
     ) -> NDArray[np.float64]:
         """Joint step (damped least squares) moving a pad by ``dx`` [m]; joints whose target
         sits at a limit the step would pass are frozen and the rest re-solved."""
+        lower, upper = self.lower[idx], self.upper[idx]
+        damp = self._damp
+        # The first try moves every joint; most steps pass no limit and end there.
+        dq = j.T @ np.linalg.solve(j @ j.T + damp, dx)
+        at_low, at_high = ctrl <= lower + 1e-9, ctrl >= upper - 1e-9
+        if not ((at_low & (dq < 0)) | (at_high & (dq > 0))).any():
+            return dq
         free = np.ones(len(idx), dtype=bool)
-        dq = np.zeros(len(idx))
         for _ in range(len(idx)):
             jf = j[:, free]
             dq = np.zeros(len(idx))
-            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + 1e-6 * np.eye(2), dx)
-            lo = (ctrl <= self.lower[idx] + 1e-9) & (dq < 0)
-            hi = (ctrl >= self.upper[idx] - 1e-9) & (dq > 0)
+            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + damp, dx)
+            lo = at_low & (dq < 0)
+            hi = at_high & (dq > 0)
             blocked = (lo | hi) & free
             if not blocked.any():
                 break
@@ -679,23 +413,16 @@ class _Replay:
         gp = p.grip_periods
         for j in range(0, n_move, gp):
             # Every grip period the grip follows the contacts as the object shifts in the
-            # hand, and rises with the load (see _grip_follow_load); the arm's targets change
-            # every control period.
-            self._grip_update(ctrls[j : j + gp], fingers)
+            # hand, and rises with the load (GripController.follow_load); the arm's
+            # targets change every control period.
+            self.grip.update(ctrls[j : j + gp], fingers)
             self.drive(ctrls[j : j + gp])
         n_hold = round(p.hold_duration / dt)
         for j in range(0, n_hold, gp):
-            self._grip_update(goal[None], fingers)
+            self.grip.update(goal[None], fingers)
             self._set_ctrl(goal)
             self.run_steps(min(gp, n_hold - j) * cs)
         return float(d.time)
-
-    def _grip_update(self, rows: NDArray[np.float64], fingers: list[int]) -> None:
-        """From the present contacts: follow the load (:meth:`_grip_follow_load`), then
-        write the grip's digit targets into ``rows`` (in place), shape (k, 9)."""
-        _, force, hits = self.pad_state()
-        self._grip_follow_load(force)
-        rows[:, fingers] = self._grip_ctrl(self._grip_base, hits)[fingers]
 
     def _grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """The pads' midpoint (x, y) [m] at ``posture`` (planar kinematics)."""
@@ -733,30 +460,27 @@ class _Replay:
 
     def finish(self, close_end: float, transport_end: float) -> Record:
         self.record()
-        n, m = self.n, self.m
-        state = self._state[:n]
+        log, m = self.log, self.m
+        n = log.n
+        state = log.state[:n]
         qpos = state[:, 1 : 1 + m.nq]
         qvel = state[:, 1 + m.nq : 1 + m.nq + m.nv]
         adr = self.scene.object_qpos_adr
-        sites_all = self._sites[:n]
+        sites_all = log.sites[:n]
         warnings = tuple(
             f"{name}: {int(self.d.warning[int(w)].number)}"
             for name, w in mujoco.mjtWarning.__members__.items()
             if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
         )
-        start = self._con_start[: n + 1].copy()
-        nc = int(start[-1])
-        geom = self._con_geom[:nc].copy()
-        dist = self._con_dist[:nc].copy()
-        force = self._con_force[:nc, 0].copy()
-        touch, pad_force = self._pad_contacts(start, geom, dist, force)
+        start, geom, dist, force = log.contacts()
+        touch, pad_force = pad_contacts(start, geom, dist, force, self.obj, self._pad_of)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
             time=state[:, 0].copy(),
-            phase=self._phase[:n].copy(),
+            phase=log.phase[:n].copy(),
             qpos=qpos[:, self.qadr],
             qvel=qvel[:, self.vadr],
-            target=self._target[:n].copy(),
+            target=log.target[:n].copy(),
             sites={name: sites_all[:, i, :].copy() for i, name in enumerate(self.site_names)},
             object_pos=qpos[:, adr : adr + 3].copy(),
             object_quat=qpos[:, adr + 3 : adr + 7].copy(),
@@ -818,4 +542,13 @@ def realtime_factor(
     return float(rec.transport_end / max(wall, 1e-9))
 
 
-__all__ = ["FEEDFORWARDS", "ReplayParams", "realtime_factor", "replay"]
+__all__ = [
+    "FEEDFORWARDS",
+    "GRIP_LOAD_GAIN",
+    "GRIP_LOAD_LIMIT",
+    "Feedforward",
+    "PadHit",
+    "ReplayParams",
+    "realtime_factor",
+    "replay",
+]
