@@ -2,8 +2,9 @@
 
 A selection asks a cheap level only about the candidates still in the running and screens by
 travel cost first; a shell is gathered from each joint's angles; the pads of a few rows are
-computed alone; the collision checker's model copies are made once per scene.  Each must
-change nothing, bit for bit.
+computed alone; the collision checker's model copies are made once per scene; a diffusion
+draws all its shells first and judges them in one selection (the via's along the cost).
+Each must change nothing, bit for bit.
 """
 
 from __future__ import annotations
@@ -30,7 +31,15 @@ from prehension.model import ARM_JOINTS, FINGER_JOINTS, varying_joints
 from prehension.movement import Trajectory
 from prehension.planner import Planner, PlannerParams
 from prehension.scene import Cylinder, compose
-from prehension.search import lattice_dims, shell, shell_offsets
+from prehension.search import (
+    SearchOutcome,
+    diffuse,
+    draw_shells,
+    lattice_dims,
+    shell,
+    shell_offsets,
+    step_bounds,
+)
 
 
 @pytest.fixture(scope="module")
@@ -275,3 +284,181 @@ def test_plans_made_in_threads_at_once_are_those_made_one_by_one(fig11) -> None:
     with ThreadPoolExecutor(4) as pool:
         together = list(pool.map(plan, [*range(4), *range(4)]))
     assert together == alone + alone
+
+
+def test_shells_drawn_at_once_are_those_drawn_one_by_one(fig11) -> None:
+    """:func:`draw_shells`: each shell's rows bit for bit :func:`shell`'s, the tie-breaks
+    drawn between the shells as a shell-by-shell search draws them, and the generator left
+    in the same state."""
+    arm = fig11[0].arm
+    rng = np.random.default_rng(8)
+    cut = 0
+    for t in range(150):
+        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+        groups = lattice_dims(active, bool(t % 2))
+        centre = rng.uniform(arm.lower, arm.upper)
+        if t % 4 == 0:  # on a limit, or one step from it
+            j = int(rng.integers(0, 9))
+            centre[j] = arm.upper[j] if t % 8 else arm.lower[j]
+        deadline = int(rng.integers(0, 16))
+        step = rng.choice([0.01, 0.03, 0.1]) * arm.span
+        budget = int(rng.choice([64, 1024]))
+        in_range = t % 5 == 1
+        bounds = step_bounds(centre, groups, step, arm.lower, arm.upper) if in_range else None
+        ra, rb = np.random.default_rng(t), np.random.default_rng(t)
+        got, sizes, ties = draw_shells(
+            centre, deadline, groups, step, arm.lower, arm.upper, budget, ra, in_range, bounds
+        )
+        want, want_ties = [], []
+        for k in range(1, deadline + 1):
+            one = shell(centre, k, groups, step, arm.lower, arm.upper, budget, rb, in_range, bounds)
+            want.append(one)
+            if len(one):
+                want_ties.append(rb.random(len(one)))
+            cut += (
+                len(one) < shell_offsets(k, len(groups), budget, np.random.default_rng(0)).shape[0]
+            )
+        assert sizes == [len(w) for w in want]
+        assert got.flags["C_CONTIGUOUS"] and got.shape == (sum(sizes), 9)
+        assert _bits(got) == _bits(np.concatenate(want) if want else np.zeros((0, 9)))
+        assert _bits(ties) == _bits(np.concatenate(want_ties) if want_ties else np.zeros(0))
+        assert ra.random() == rb.random()
+    assert cut > 0  # some shells were cut by the limits
+
+
+def _diffuse_shell_by_shell(
+    hierarchy, start, active, step, lower, upper, deadline, rng, budget, extend_to=0
+):
+    """The diffusion as first written: each shell drawn and judged in turn."""
+    groups = lattice_dims(active, False)
+    best, found, evaluated, k = start, 0, 0, 0
+    while k < deadline or (k < extend_to and not best.acceptable):
+        k += 1
+        cands = shell(start.posture, k, groups, step, lower, upper, budget, rng)
+        evaluated += len(cands)
+        better = hierarchy.select(cands, rng, bound=best.key)
+        if better is not None:
+            best, found = better, k
+    return SearchOutcome(best, found, evaluated, max(deadline, k))
+
+
+def test_a_diffusion_over_joined_shells_chooses_as_shell_by_shell(fig11) -> None:
+    """Hand, arm and via diffusions around postures near the plan's, some with a deadline
+    too short to find a clear movement (the via's walk then hands over to the shells): the
+    same outcome (choice, values and key bit for bit, shell, count, deadline) and the same
+    draws."""
+    scene, plan = fig11
+    arm = scene.arm
+    rng = np.random.default_rng(9)
+    outcomes: dict[tuple[int, bool], int] = {}
+    for (levels, active, near), (others, _, _) in zip(
+        _hierarchies(scene, plan), _hierarchies(scene, plan)
+    ):
+        joined, alone = Hierarchy(levels), Hierarchy(others)
+        step = (0.03 if len(active) == 9 else 0.01) * arm.span
+        budget = 64 if len(active) == 9 else 512
+        for t in range(12):
+            spread = 0.05 if len(active) < 9 else (0.01, 0.05, 0.15)[t % 3]
+            centre = np.clip(near + rng.normal(0.0, spread, 9), arm.lower, arm.upper)
+            start = alone.select(centre[None, :], np.random.default_rng(t))
+            assert start is not None
+            deadline = int(rng.integers(1, 5 if len(active) == 9 else 9))
+            extend = 12 if t % 2 else 0
+            ra, rb = np.random.default_rng(200 + t), np.random.default_rng(200 + t)
+            got = diffuse(
+                joined,
+                start,
+                active,
+                step,
+                arm.lower,
+                arm.upper,
+                deadline,
+                ra,
+                budget,
+                extend_to=extend,
+            )
+            want = _diffuse_shell_by_shell(
+                alone, start, active, step, arm.lower, arm.upper, deadline, rb, budget, extend
+            )
+            assert ra.random() == rb.random()
+            assert (got.shell, got.evaluated, got.deadline) == (
+                want.shell,
+                want.evaluated,
+                want.deadline,
+            )
+            assert got.choice.index == want.choice.index and got.choice.key == want.choice.key
+            assert _bits(got.choice.values) == _bits(want.choice.values)
+            assert _bits(got.choice.posture) == _bits(want.choice.posture)
+            key = (len(active), bool(want.choice.acceptable))
+            outcomes[key] = outcomes.get(key, 0) + 1
+    # A clear movement found and not (the walk handing over to the shells) both compared.
+    assert outcomes.get((9, True), 0) > 0 and outcomes.get((9, False), 0) > 0, outcomes
+
+
+def test_joinable_batches_value_each_row_as_its_own_batch(fig11) -> None:
+    """Where a hierarchy allows joining batches, every cheap level values a row of the
+    joined batch as within its own batch, bit for bit."""
+    scene, plan = fig11
+    arm = scene.arm
+    rng = np.random.default_rng(10)
+    joins = 0
+    for levels, _, near in _hierarchies(scene, plan):
+        h = Hierarchy(levels)
+        for t in range(20):
+            centre = np.clip(near + rng.normal(0.0, 0.05, 9), arm.lower, arm.upper)
+            parts = [_random_shell(arm, centre, t, 128, rng) for _ in range(3)]
+            parts = [p for p in parts if len(p)]
+            if not parts:
+                continue
+            whole = np.concatenate(parts)
+            if not h.joinable(parts, whole):
+                continue
+            joins += 1
+            ends = np.cumsum([len(p) for p in parts])
+            for c in levels:
+                if c.expensive:
+                    continue
+                together = c.evaluate(whole.copy())
+                for part, e in zip(parts, ends):
+                    own = c.evaluate(part.copy())
+                    assert _bits(together[e - len(part) : e]) == _bits(own)
+    assert joins > 0
+
+
+def test_a_via_diffusion_that_finds_no_clear_movement_ends_as_shell_by_shell(fig11) -> None:
+    """Vias near the start (the straight movement collides) and deadlines too short: the
+    walk along the cost finds nothing clear and the shells decide, from the movement check's
+    state as it was before the walk (its failing values depend on it)."""
+    scene, plan = fig11
+    arm = scene.arm
+    rng = np.random.default_rng(11)
+    failed = 0
+    for t in range(16):
+        (levels, active, _), (others, _, _) = (
+            _hierarchies(scene, plan)[2],
+            _hierarchies(scene, plan)[2],
+        )
+        joined, alone = Hierarchy(levels), Hierarchy(others)
+        # Both movement checks start from the same moment that failed last.
+        others[0].killer = levels[0].killer = int(rng.integers(0, 100))
+        centre = np.clip(scene.start + rng.normal(0.0, 0.02, 9), arm.lower, arm.upper)
+        start = alone.select(centre[None, :], np.random.default_rng(t))
+        joined.select(centre[None, :], np.random.default_rng(t))
+        assert start is not None
+        step = 0.03 * arm.span
+        deadline = int(rng.integers(1, 4))
+        ra, rb = np.random.default_rng(300 + t), np.random.default_rng(300 + t)
+        got = diffuse(joined, start, active, step, arm.lower, arm.upper, deadline, ra, 16)
+        want = _diffuse_shell_by_shell(
+            alone, start, active, step, arm.lower, arm.upper, deadline, rb, 16
+        )
+        assert ra.random() == rb.random()
+        assert (got.shell, got.choice.index, got.choice.key) == (
+            want.shell,
+            want.choice.index,
+            want.choice.key,
+        )
+        if not want.choice.acceptable:  # (a walk that decides leaves its own state)
+            assert levels[0].killer == others[0].killer
+            failed += 1
+    assert failed > 8

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import heapq
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -75,6 +75,24 @@ class Constraint(ABC):
         on the rest of the batch evaluates the rows alone.
         """
         return np.asarray(self.evaluate(postures), dtype=np.float64).reshape(len(postures))[rows]
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable | None:
+        """What this level's value of a row depends on in the rest of its batch, shape (n, 9):
+        a row gets the same value, bit for bit, in any two batches of equal context (``()``:
+        a row's value is its own).  ``None`` (the default): not known, so batches are never
+        joined for this level (:meth:`Hierarchy.join`)."""
+        return None
+
+    #: Whether a failing value depends on what was evaluated before (a heuristic state such
+    #: as the moment that failed last); whether the value is 0 never may.
+    stateful: bool = False
+
+    def snapshot(self) -> object:
+        """The state that a stateful level's values depend on (see :attr:`stateful`)."""
+        return None
+
+    def restore(self, state: object) -> None:  # noqa: B027 - a level without state
+        """Return to a :meth:`snapshot`."""
 
     def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether each value meets the constraint (costs are always met)."""
@@ -137,11 +155,121 @@ class Hierarchy:
         keys = [tie] + [values[:, i] for i in reversed(range(values.shape[1]))]
         return np.lexsort(keys)
 
+    def joinable(self, parts: Sequence[NDArray[np.float64]], joined: NDArray[np.float64]) -> bool:
+        """Whether every level values each row of ``joined`` (the ``parts`` one after
+        another) as within its own part (equal :meth:`Constraint.batch_context`).
+
+        A selection over the joined batch with a bound then chooses what a selection over
+        each part in turn, each bounded by the best so far, ends with (the smallest key of
+        all; on equal keys the earlier part's), provided no level is
+        :attr:`~Constraint.stateful` (whose failing values depend on the order in which
+        candidates are asked about), or the choice is 0 at every such level
+        (:meth:`select_cheapest`).
+        """
+        seen: dict[object, object] = {}
+        for c in self.constraints:
+            context = type(c).batch_context
+            if context in seen:
+                if seen[context] is None:
+                    return False
+                continue
+            whole = c.batch_context(joined)
+            seen[context] = whole
+            if whole is None or any(len(b) and c.batch_context(b) != whole for b in parts):
+                seen[context] = None
+                return False
+        return True
+
+    def walks(self) -> bool:
+        """Whether :meth:`select_cheapest` applies: requirements that only 0 meets (none
+        ranks), above one cheap cost level."""
+        *above, cost = self.constraints
+        return (
+            bool(above)
+            and cost.kind == "cost"
+            and not cost.expensive
+            and all(
+                c.kind == "requirement" and not bool(np.all(c.satisfied(np.ones(1)))) for c in above
+            )
+        )
+
+    def select_cheapest(
+        self,
+        postures: NDArray[np.float64],
+        ties: NDArray[np.float64],
+        bound: tuple[float, ...] | None = None,
+    ) -> tuple[bool, Choice | None]:
+        """:meth:`select` with drawn ``ties``, the same choice, for a hierarchy that
+        :meth:`walks`, found by walking the candidates in order of the cost; and whether it
+        was decided so.
+
+        Every requirement's values are >= 0, so the best candidate that is 0 at each of
+        them is the cheapest such (then the smallest tie-break, then the first), and it
+        beats every candidate that is not.  The requirements are computed in blocks along
+        the cost order, the lazy ones for a block's candidates that meet the cheap ones; the
+        first that meets all is the answer.  When none does and the bound meets them all,
+        nothing beats the bound.  Otherwise undecided (``False``, ``None``).  Lazy levels
+        are asked about other candidates, in another order, than :meth:`select` asks: a
+        :attr:`~Constraint.stateful` level ends in another state.
+        """
+        p = np.atleast_2d(postures)
+        n, levels = len(p), len(self.constraints)
+        if n == 0:
+            return True, None
+        values = np.full((n, levels), np.nan)
+        cost = self.constraints[-1]
+        values[:, -1] = np.asarray(cost.evaluate(p), dtype=np.float64).reshape(n)
+        rows = np.arange(n)
+        # A bound that meets every requirement: only a candidate no costlier can beat it.
+        met = bound is not None and all(b == 0.0 for b in bound[: levels - 1])
+        if met and bound is not None:
+            rows = rows[values[:, -1] <= bound[levels - 1]]
+        order = rows[np.lexsort((rows, ties[rows], values[rows, -1]))]
+        cheap = [i for i, c in enumerate(self.constraints[:-1]) if not c.expensive]
+        lazy = [i for i, c in enumerate(self.constraints[:-1]) if c.expensive]
+        begin, size = 0, 64
+        while begin < len(order):
+            live = order[begin : begin + size]
+            begin, size = begin + size, 2 * size
+            for i in cheap:
+                col = np.asarray(
+                    self.constraints[i].evaluate_rows(p, np.sort(live)), dtype=np.float64
+                ).reshape(len(live))
+                # (Asked in ascending rows; put back in the walk's order.)
+                values[np.sort(live), i] = col
+                live = live[values[live, i] == 0.0]
+                if not len(live):
+                    break
+            for j in live.tolist():
+                for i in lazy:
+                    values[j, i] = self.constraints[i].evaluate_at(p, j)
+                    self.expensive_calls += 1
+                    if values[j, i] != 0.0:
+                        break
+                else:
+                    key = (*values[j].tolist(), float(ties[j]))
+                    if bound is not None and not key < bound:
+                        return True, None
+                    full = values[j]
+                    choice = Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
+                    return True, choice
+        return met, None
+
+    def snapshot(self) -> list[object]:
+        """Every level's :meth:`~Constraint.snapshot`."""
+        return [c.snapshot() for c in self.constraints]
+
+    def restore(self, states: list[object]) -> None:
+        """Return every level to a :meth:`snapshot`."""
+        for c, s in zip(self.constraints, states):
+            c.restore(s)
+
     def select(
         self,
         postures: NDArray[np.float64],
         rng: np.random.Generator,
         bound: tuple[float, ...] | None = None,
+        ties: NDArray[np.float64] | None = None,
     ) -> Choice | None:
         """The best candidate by elimination by aspects, computing lazy levels only as needed.
 
@@ -150,6 +278,8 @@ class Hierarchy:
             rng: breaks ties.
             bound: only a candidate whose key is smaller than this one (a previous best) is
                 returned.
+            ties: the tie-break draws, shape (n,), where already drawn (``rng.random(n)``);
+                ``rng`` is then left alone.
 
         Returns:
             The best candidate, or ``None`` if there are none or none beats ``bound``.
@@ -159,6 +289,10 @@ class Hierarchy:
         if n == 0:
             return None
         levels = len(self.constraints)
+
+        def draw() -> NDArray[np.float64]:
+            return rng.random(n) if ties is None else ties
+
         values = np.full((n, levels), np.nan)
         lazy = [i for i, c in enumerate(self.constraints) if c.expensive]
         # Cheap levels, top down, over the whole batch (a level's values may depend on the
@@ -170,7 +304,7 @@ class Hierarchy:
         if bound is not None:
             alive = self._screen(p, bound, values, screened)
             if not len(alive):
-                rng.random(n)  # the tie-break draws, as if every candidate were ranked
+                draw()  # the tie-break draws, as if every candidate were ranked
                 return None
         for i, c in enumerate(self.constraints):
             if c.expensive:
@@ -191,9 +325,9 @@ class Hierarchy:
                 if greater.any():
                     alive = alive[~greater]
                     if not len(alive):
-                        rng.random(n)  # the tie-break draws, as if every candidate were ranked
+                        draw()  # the tie-break draws, as if every candidate were ranked
                         return None
-        tie = rng.random(n)
+        tie = draw()
         # Still equal to the bound on every level: the tie-break decides (its last entry).
         keep = alive if bound is None else alive[~undecided[alive] | (tie[alive] < bound[levels])]
         if keep.size == 0:

@@ -9,7 +9,7 @@ use the article's planar forward kinematics (equation 2, :meth:`prehension.model
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,9 @@ _MEMO_ROWS = 32
 #: Lazy hand checks of a batch that place the object for their candidate alone; later ones
 #: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
 _ROWS_ALONE = 8
+
+#: ... or, in a larger batch (many shells judged at once), one check per this many rows.
+_ROWS_PER_CALL = 256
 
 
 class _PadsMemo:
@@ -104,6 +107,19 @@ def _batch_pads(
             memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
     _MEMOS.rows.known_all(arm, postures, pads)
     return pads
+
+
+def _pads_context(level: Any, postures: NDArray[np.float64]) -> Hashable:
+    """The :meth:`~prehension.constraints.Constraint.batch_context` of a level valued from
+    the pads: the joints that vary in the batch (:meth:`~prehension.model.Arm.pads`,
+    :func:`_rows_pads`), those of :func:`~prehension.model.varying_joints`.  (One function
+    for every such level, so that a hierarchy asks once per batch.)"""
+    flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
+    if not len(flat):
+        return (False,) * 9
+    # (Column by column: the same answer, faster than a reduction across the rows.)
+    varying = (flat != flat[0]).T.copy().any(axis=1)
+    return tuple(bool(v) for v in varying)
 
 
 def _rows_pads(
@@ -187,7 +203,7 @@ class HandClear(Requirement):
         if batch is None or batch[0] is not postures:
             batch = self._batch = [postures, 0, None]
         batch[1] += 1
-        if batch[2] is None and batch[1] > _ROWS_ALONE:
+        if batch[2] is None and batch[1] > max(_ROWS_ALONE, len(postures) // _ROWS_PER_CALL):
             batch[2] = self._placements(postures, np.arange(len(postures)))
         if batch[2] is not None:
             mid, yaw = batch[2]
@@ -198,6 +214,8 @@ class HandClear(Requirement):
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
         return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
+
+    batch_context = _pads_context
 
 
 class _PadsRequirement(Requirement):
@@ -214,6 +232,8 @@ class _PadsRequirement(Requirement):
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._values(*_batch_pads(self.arm, postures))
+
+    batch_context = _pads_context
 
     def evaluate_rows(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
@@ -297,6 +317,9 @@ class TravelCost(Cost):
     ) -> NDArray[np.float64]:
         return self.evaluate(postures[rows])  # each row's value is its own
 
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()
+
 
 class BodyClear(Requirement):
     """Constraint 4: the whole body at its goal overlaps nothing (obstacles, object, itself).
@@ -337,6 +360,9 @@ class BodyClear(Requirement):
                 near = self.checker.min_distance(q, False)
             out[i] = max(0.0, c - near, oc - obstacles)
         return out
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()  # one MuJoCo query per posture
 
 
 class GraspOnTarget(_PadsRequirement):
@@ -626,6 +652,19 @@ class MovementClear(Requirement):
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
         return self.violation(postures[index])
 
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()  # the via's own movement (and the moment that failed last: stateful)
+
+    #: A failing via's value is the shortfall at the first moment found to fail, checked
+    #: from the one that failed last (:attr:`killer`); whether a via is clear is not.
+    stateful = True
+
+    def snapshot(self) -> object:
+        return self.killer
+
+    def restore(self, state: object) -> None:
+        self.killer = int(state)  # type: ignore[call-overload]
+
 
 class ViaCost(Cost):
     """Via level (b): the back-and-forth as cheap as possible (eqs. 3-5, there and back).
@@ -653,6 +692,9 @@ class ViaCost(Cost):
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
     ) -> NDArray[np.float64]:
         return self.evaluate(postures[rows])  # each row's value is its own
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()
 
 
 def _coarse_to_fine(n: int) -> np.ndarray:

@@ -155,6 +155,84 @@ def shell(
     return np.ascontiguousarray(angles.ravel()[index + np.arange(len(centre)) * width])
 
 
+def draw_shells(
+    centre: NDArray[np.float64],
+    deadline: int,
+    groups: list[list[int]],
+    step: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    budget: int,
+    rng: np.random.Generator,
+    in_range: bool = False,
+    bounds: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
+) -> tuple[NDArray[np.float64], list[int], NDArray[np.float64]]:
+    """Shells 1 .. ``deadline`` around ``centre`` and their tie-breaks, drawn from ``rng`` in
+    the order that a shell-by-shell search draws them (shell 1's offsets, its ``m_1``
+    tie-breaks ``rng.random(m_1)``, shell 2's offsets, ...; none for an empty shell).
+
+    Returns:
+        The shells' postures one after another, shape (sum of m_k, 9), each shell's rows
+        bit for bit :func:`shell`'s; the shells' sizes m_k; the tie-breaks, shape (sum of
+        m_k,).
+    """
+    n = len(centre)
+    if deadline < 1:
+        return np.zeros((0, n)), [], np.zeros(0)
+    if in_range:
+        low, high = bounds or step_bounds(centre, groups, step, lower, upper)
+    column = np.full(n, len(groups), dtype=np.int64)
+    for dim, group in enumerate(groups):
+        column[group] = dim
+    # One table of each joint's angles for offsets -deadline .. deadline (as :func:`shell`
+    # computes each shell's part of it), and each search dimension's offsets within every
+    # joint's limits: an interval, as the angles grow with the offset.
+    factor = np.where(column < len(groups), step, 0.0)
+    angles = centre[:, None] + np.arange(-deadline, deadline + 1)[None, :] * factor[:, None]
+    inside = (angles >= lower[:, None] - 1e-12) & (angles <= upper[:, None] + 1e-12)
+    reachable = bool(inside.any(axis=1).all())
+    first = inside.argmax(axis=1) - deadline
+    last = deadline - inside[:, ::-1].argmax(axis=1)
+    fixed = column == len(groups)
+    if reachable and fixed.any():  # joints that do not move keep the centre's angle
+        reachable = bool((first[fixed] <= 0).all() and (last[fixed] >= 0).all())
+    lo = [int(first[g].max()) for g in groups]
+    hi = [int(last[g].min()) for g in groups]
+    drawn, sizes, ties = [], [], []
+    for k in range(1, deadline + 1):
+        if in_range:
+            offsets = in_range_offsets(k, low, high, budget, rng)
+        else:
+            offsets = shell_offsets(k, len(groups), budget, rng)
+        if not reachable:
+            offsets = offsets[:0]
+        else:  # the rows within every limit (only the dimensions a limit cuts are tested)
+            keep = None
+            for d in range(len(groups)):
+                if lo[d] > -k or hi[d] < k:
+                    col = offsets[:, d]
+                    ok = (col >= lo[d]) & (col <= hi[d])
+                    keep = ok if keep is None else keep & ok
+            if keep is not None:
+                offsets = offsets[keep]
+        if len(offsets):
+            drawn.append(offsets)
+            ties.append(rng.random(len(offsets)))
+        sizes.append(len(offsets))
+    if not drawn:
+        return np.zeros((0, n)), sizes, np.zeros(0)
+    # Each joint's column gathered from its row of the table (a joint outside every group
+    # takes its offset-0 entry), then the postures row by row.
+    steps = np.ascontiguousarray((np.concatenate(drawn) + deadline).T)  # (dims, m)
+    columns = np.empty((n, steps.shape[1]))
+    for j in range(n):
+        if fixed[j]:
+            columns[j] = angles[j, deadline]
+        else:
+            np.take(angles[j], steps[column[j]], out=columns[j])
+    return np.ascontiguousarray(columns.T), sizes, np.concatenate(ties)
+
+
 def step_bounds(
     centre: NDArray[np.float64],
     groups: list[list[int]],
@@ -239,8 +317,43 @@ def diffuse(
     groups = lattice_dims(active, coupled)
     best, found, evaluated = start, 0, retrieved
     bounds = step_bounds(start.posture, groups, step, lower, upper) if in_range else None
-    k = 0
-    while k < deadline or (k < extend_to and not best.acceptable):
+    # Shells 1 .. deadline are all visited and none depends on what an earlier one chose:
+    # drawn first, in the order the shell-by-shell search draws them (a shell's postures,
+    # then its tie-breaks), and judged in one selection where the hierarchy allows
+    # (:meth:`~prehension.constraints.Hierarchy.joinable`): the same choice from the same
+    # draws.
+    joined, sizes, ties = draw_shells(
+        start.posture, deadline, groups, step, lower, upper, budget, rng, in_range, bounds
+    )
+    evaluated += len(joined)
+    ends = np.cumsum(sizes)
+    parts = [joined[e - m : e] for m, e in zip(sizes, ends.tolist())]
+    decided, choice = False, None
+    if len(joined) and hierarchy.joinable(parts, joined):
+        if not any(c.stateful for c in hierarchy.constraints):
+            choice = hierarchy.select(joined, rng, bound=best.key, ties=ties)
+            decided = True
+        elif hierarchy.walks():
+            # A stateful level (the via's movement check): the walk along the cost, whose
+            # choice is the shells' own when it meets every requirement (else the shells
+            # decide, the level as it was before the walk).
+            state = hierarchy.snapshot()
+            decided, choice = hierarchy.select_cheapest(joined, ties, bound=best.key)
+            if not decided:
+                hierarchy.restore(state)
+        if decided and choice is not None:
+            b = int(np.searchsorted(ends, choice.index, side="right"))
+            local = choice.index - (int(ends[b - 1]) if b else 0)
+            best = Choice(local, choice.posture, choice.values, choice.key, choice.acceptable)
+            found = b + 1
+    if not decided:
+        for k, (cands, m, e) in enumerate(zip(parts, sizes, ends.tolist()), start=1):
+            if m:
+                better = hierarchy.select(cands, rng, bound=best.key, ties=ties[e - m : e])
+                if better is not None:
+                    best, found = better, k
+    k = deadline
+    while k < extend_to and not best.acceptable:
         k += 1
         cands = shell(start.posture, k, groups, step, lower, upper, budget, rng, in_range, bounds)
         evaluated += len(cands)
