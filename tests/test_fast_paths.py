@@ -462,3 +462,34 @@ def test_a_via_diffusion_that_finds_no_clear_movement_ends_as_shell_by_shell(fig
             assert levels[0].killer == others[0].killer
             failed += 1
     assert failed > 8
+
+
+def test_a_movement_check_asked_again_answers_as_a_fresh_one(fig11) -> None:
+    """The movement check keeps each moment's verdict on a via: asked about vias again (in
+    any order, from any moment that failed last), it gives the value and moves the moment
+    that failed last as a fresh check does."""
+    scene, plan = fig11
+    arm = scene.arm
+    p = PlannerParams()
+    checker = CollisionChecker(scene)
+
+    def fresh() -> MovementClear:
+        return MovementClear(checker, arm, scene.start, plan.goal, 100, p.moment_clearance, 3)
+
+    kept = fresh()
+    rng = np.random.default_rng(12)
+    vias = [
+        np.clip(c + rng.normal(0.0, s, 9), arm.lower, arm.upper)
+        for c, s in [(scene.start, 0.03), (plan.via, 0.02), (plan.via, 0.1)] * 8
+    ]
+    again = failed = 0
+    for t in range(150):
+        via = vias[int(rng.integers(0, len(vias)))]
+        kept.killer = int(rng.integers(0, 100)) if t % 3 == 0 else kept.killer
+        one = fresh()
+        one.killer = kept.killer
+        again += via.tobytes() in kept._known
+        value = kept.violation(via)
+        assert value == one.violation(via) and kept.killer == one.killer
+        failed += value > 0.0
+    assert again > 50 and failed > 20

@@ -31,6 +31,9 @@ _ROWS_ALONE = 8
 #: ... or, in a larger batch (many shells judged at once), one check per this many rows.
 _ROWS_PER_CALL = 256
 
+#: Most via answers a movement check keeps (:meth:`MovementClear.violation`).
+_KNOWN_VIAS = 100_000
+
 
 class _PadsMemo:
     """The pads of the last large batch: a shell's candidates are judged by two levels that
@@ -505,6 +508,8 @@ class MovementClear(Requirement):
         self.order = _coarse_to_fine(moments)
         self._orders: dict[int, list[int]] = {}
         self.moments_checked = 0
+        # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
+        self._known: dict[bytes, dict[int, float]] = {}
         self._start_clearance = max(0.0, self._distance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -591,10 +596,42 @@ class MovementClear(Requirement):
         that to the chain's actual motion (:meth:`exact_clearance`), and only when it fails
         that is its interval examined finely (:meth:`interval_shortfall`).  Distances are
         geometric (:meth:`~prehension.collision.CollisionChecker.clearance`).
+
+        Each moment's verdict on a via (clear, or its value) is kept: the via asked about
+        again, from whichever moment failed last, asks MuJoCo only about moments not yet
+        examined for it, and gets the same answer as if it asked about them all again.
         """
+        known = self._known.get(key := np.asarray(via, dtype=np.float64).tobytes())
+        if known is None:
+            known = {}
+            if len(self._known) < _KNOWN_VIAS:
+                self._known[key] = known
+        path: NDArray[np.float64] | None = None
+        outside = known.get(-1)
+        if outside is None:
+            path = self.postures(via)
+            outside = known[-1] = self._outside(via, path)
+        if outside:
+            self.moments_checked += 1
+            return outside
+        order = self._order()
+        for n, i in enumerate(order, start=1):
+            value = known.get(i)
+            if value is None:
+                if path is None:
+                    path = self.postures(via)
+                value = known[i] = self._moment_shortfall(via, path, i)
+            if value:
+                self.killer = i
+                self.moments_checked += n
+                return value
+        self.moments_checked += len(order)
+        return 0.0
+
+    def _outside(self, via: NDArray[np.float64], path: NDArray[np.float64]) -> float:
+        """0 when every moment ``path`` (g, 9) of the movement through ``via`` lies within the
+        joint ranges, else 1 mm plus how far past a limit the body would be carried [m]."""
         offset = via - self.start
-        main, bump, reach = self._main_part, self.via, self.reach
-        path = main + offset * bump[:, None]  # (g, 9)
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
         # by more than rounding; only otherwise is every moment examined.
@@ -605,42 +642,41 @@ class MovementClear(Requirement):
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
         ):
-            # Out of range: the body would be carried that far past a limit [m].
-            self.moments_checked += 1
-            return float(0.001 + np.maximum(outside, 0.0) @ reach)
-        clearance = self._distance
-        order = self._order()
-        for n, i in enumerate(order, start=1):
-            q = path[i]
-            dist = clearance(q)
-            if dist >= 0.0:
-                prev = path[i - 1] if i else self.start
-                if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
-                    continue
-                need = self.exact_clearance(prev, q)
-                if dist >= need:
-                    continue
-                if self.refine_depth:
-                    short = self.interval_shortfall(
-                        via,
-                        float(self.u[i - 1]) if i else 0.0,
-                        prev,
-                        clearance(prev) if i else self._start_clearance,
-                        float(self.u[i]),
-                        q,
-                        dist,
-                        self.refine_depth,
-                    )
-                    if short <= 0.0:
-                        continue
-                    need = dist + short
-            else:
-                need = 0.0
-            self.killer = i
-            self.moments_checked += n
-            return float(need - dist + 0.001)
-        self.moments_checked += len(order)
+            return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
         return 0.0
+
+    def _moment_shortfall(
+        self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
+    ) -> float:
+        """0 when moment ``i`` of the movement through ``via`` (moments ``path``, (g, 9))
+        keeps its required clearance, else the shortfall plus 1 mm [m]."""
+        clearance, reach = self._distance, self.reach
+        q = path[i]
+        dist = clearance(q)
+        if dist >= 0.0:
+            prev = path[i - 1] if i else self.start
+            if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
+                return 0.0
+            need = self.exact_clearance(prev, q)
+            if dist >= need:
+                return 0.0
+            if self.refine_depth:
+                short = self.interval_shortfall(
+                    via,
+                    float(self.u[i - 1]) if i else 0.0,
+                    prev,
+                    clearance(prev) if i else self._start_clearance,
+                    float(self.u[i]),
+                    q,
+                    dist,
+                    self.refine_depth,
+                )
+                if short <= 0.0:
+                    return 0.0
+                need = dist + short
+        else:
+            need = 0.0
+        return float(need - dist + 0.001)
 
     def check(self, via: NDArray[np.float64]) -> bool:
         """Whether the movement through ``via`` is clear at every moment."""
