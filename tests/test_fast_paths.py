@@ -493,3 +493,23 @@ def test_a_movement_check_asked_again_answers_as_a_fresh_one(fig11) -> None:
         assert value == one.violation(via) and kept.killer == one.killer
         failed += value > 0.0
     assert again > 50 and failed > 20
+
+
+def test_a_checker_asked_the_same_posture_again_answers_as_before(fig11) -> None:
+    """The last clearance and displacement are answered from memory: the same values as
+    MuJoCo's, whatever was asked in between (other postures, other queries)."""
+    scene = fig11[0]
+    arm = scene.arm
+    kept, plain = CollisionChecker(scene), CollisionChecker(scene)
+    rng = np.random.default_rng(13)
+    qs = [rng.uniform(arm.lower, arm.upper) for _ in range(6)]
+    repeats = 0
+    for t in range(120):
+        a, b = qs[int(rng.integers(0, 6))], qs[int(rng.integers(0, 6))]
+        if t % 4 == 0:
+            kept.min_distance(b)  # another query on the same scratch data in between
+        calls = kept.calls
+        assert kept.clearance(a) == plain.clearance(a.copy())
+        repeats += kept.calls == calls
+        assert kept.displacement(a, b) == plain.displacement(a.copy(), b.copy())
+    assert repeats > 10

@@ -112,6 +112,9 @@ class CollisionChecker:
         self._arm_bodies = prep.arm_bodies
         self._arm_sites = prep.arm_sites
         self.calls = 0
+        # The last answers of clearance and displacement, by their postures' bytes.
+        self._last_clearance: tuple[bytes, float] = (b"", 0.0)
+        self._last_displacement: tuple[bytes, float] = (b"", 0.0)
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` (the object stays at its place on the table)."""
@@ -163,14 +166,24 @@ class CollisionChecker:
         The fast path of the movement checks: the model's collision bits already drop the
         pairs that do not count, so the value is the smallest contact distance.
         """
+        # The posture last asked about answers from memory (the via search asks about the
+        # moment that failed again, to push the via away from it).
+        key = np.asarray(posture, dtype=np.float64).tobytes()
+        if key == self._last_clearance[0]:
+            return self._last_clearance[1]
         d = self._collide(posture)
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
-        return min(d.contact.dist.tolist()) if d.ncon else self.margin
+        value = min(d.contact.dist.tolist()) if d.ncon else self.margin
+        self._last_clearance = (key, value)
+        return value
 
     def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures
         ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query)."""
+        key = np.asarray(a, dtype=np.float64).tobytes() + np.asarray(b, dtype=np.float64).tobytes()
+        if key == self._last_displacement[0]:
+            return self._last_displacement[1]
         m, d = self.model, self.data
         d.qpos[self.qpos_adr] = a
         mujoco.mj_kinematics(m, d)
@@ -178,7 +191,9 @@ class CollisionChecker:
         d.qpos[self.qpos_adr] = b
         mujoco.mj_kinematics(m, d)
         pb = np.concatenate((d.xpos[self._arm_bodies], d.site_xpos[self._arm_sites]))
-        return float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
+        value = float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
+        self._last_displacement = (key, value)
+        return value
 
     def closest(self, posture: NDArray[np.float64]) -> tuple[float, tuple[str, str]]:
         """Smallest geometric distance (as :meth:`clearance`) and the names of the two geoms
