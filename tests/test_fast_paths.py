@@ -513,3 +513,37 @@ def test_a_checker_asked_the_same_posture_again_answers_as_before(fig11) -> None
         repeats += kept.calls == calls
         assert kept.displacement(a, b) == plain.displacement(a.copy(), b.copy())
     assert repeats > 10
+
+
+def test_the_walk_along_the_cost_chooses_as_the_selection(fig11) -> None:
+    """``select_cheapest`` on the hand and arm hierarchies (no stateful level): where it
+    decides, the selection's choice with the same tie-breaks, bit for bit; undecided only
+    when no candidate and not the bound meets every requirement."""
+    scene, plan = fig11
+    arm = scene.arm
+    rng = np.random.default_rng(14)
+    decided = undecided = 0
+    for levels, active, near in _hierarchies(scene, plan)[:2]:
+        h = Hierarchy(levels)
+        assert h.walks()
+        for t in range(30):
+            centre = np.clip(near + rng.normal(0.0, 0.03, 9), arm.lower, arm.upper)
+            batch = _random_shell(arm, centre, (0, 1)[len(active) == 3] + 3 * t, 512, rng)
+            if not len(batch):
+                continue
+            ties = rng.random(len(batch))
+            first = h.select(batch[:1], np.random.default_rng(t))
+            bound = None if t % 3 == 0 or first is None else first.key
+            done, got = h.select_cheapest(batch, ties, bound=bound)
+            want = h.select(batch, np.random.default_rng(0), bound=bound, ties=ties)
+            if not done:
+                undecided += 1
+                assert want is None or not want.acceptable
+                continue
+            decided += 1
+            if want is None:
+                assert got is None
+                continue
+            assert got is not None and (got.index, got.key) == (want.index, want.key)
+            assert _bits(got.values) == _bits(want.values)
+    assert decided > 10 and undecided > 0

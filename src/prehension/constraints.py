@@ -80,7 +80,7 @@ class Constraint(ABC):
         """What this level's value of a row depends on in the rest of its batch, shape (n, 9):
         a row gets the same value, bit for bit, in any two batches of equal context (``()``:
         a row's value is its own).  ``None`` (the default): not known, so batches are never
-        joined for this level (:meth:`Hierarchy.join`)."""
+        joined for this level (:meth:`Hierarchy.joinable`)."""
         return None
 
     #: Whether a failing value depends on what was evaluated before (a heuristic state such
@@ -183,10 +183,11 @@ class Hierarchy:
     def walks(self) -> bool:
         """Whether :meth:`select_cheapest` applies: requirements that only 0 meets (none
         ranks), above one cheap cost level."""
+        if len(self.constraints) < 2:
+            return False
         *above, cost = self.constraints
         return (
-            bool(above)
-            and cost.kind == "cost"
+            cost.kind == "cost"
             and not cost.expensive
             and all(
                 c.kind == "requirement" and not bool(np.all(c.satisfied(np.ones(1)))) for c in above
@@ -212,6 +213,8 @@ class Hierarchy:
         are asked about other candidates, in another order, than :meth:`select` asks: a
         :attr:`~Constraint.stateful` level ends in another state.
         """
+        if not self.walks():
+            raise ValueError("select_cheapest: the hierarchy does not walk (see walks)")
         p = np.atleast_2d(postures)
         n, levels = len(p), len(self.constraints)
         if n == 0:
@@ -232,11 +235,9 @@ class Hierarchy:
             live = order[begin : begin + size]
             begin, size = begin + size, 2 * size
             for i in cheap:
-                col = np.asarray(
-                    self.constraints[i].evaluate_rows(p, np.sort(live)), dtype=np.float64
-                ).reshape(len(live))
-                # (Asked in ascending rows; put back in the walk's order.)
-                values[np.sort(live), i] = col
+                asked = np.sort(live)  # (asked in ascending rows, kept by row)
+                col = self.constraints[i].evaluate_rows(p, asked)
+                values[asked, i] = np.asarray(col, dtype=np.float64).reshape(len(asked))
                 live = live[values[live, i] == 0.0]
                 if not len(live):
                     break
