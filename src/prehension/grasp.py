@@ -9,7 +9,7 @@ use the article's planar forward kinematics (equation 2, :meth:`prehension.model
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,12 @@ _MEMO_ROWS = 32
 #: Lazy hand checks of a batch that place the object for their candidate alone; later ones
 #: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
 _ROWS_ALONE = 8
+
+#: ... or, in a larger batch (many shells judged at once), one check per this many rows.
+_ROWS_PER_CALL = 256
+
+#: Most via answers a movement check keeps (:meth:`MovementClear.violation`).
+_KNOWN_VIAS = 100_000
 
 
 class _PadsMemo:
@@ -104,6 +110,19 @@ def _batch_pads(
             memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
     _MEMOS.rows.known_all(arm, postures, pads)
     return pads
+
+
+def _pads_context(level: Any, postures: NDArray[np.float64]) -> Hashable:
+    """The :meth:`~prehension.constraints.Constraint.batch_context` of a level valued from
+    the pads: the joints that vary in the batch (:meth:`~prehension.model.Arm.pads`,
+    :func:`_rows_pads`), those of :func:`~prehension.model.varying_joints`.  (One function
+    for every such level, so that a hierarchy asks once per batch.)"""
+    flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
+    if not len(flat):
+        return (False,) * 9
+    # (Column by column: the same answer, faster than a reduction across the rows.)
+    varying = (flat != flat[0]).T.copy().any(axis=1)
+    return tuple(bool(v) for v in varying)
 
 
 def _rows_pads(
@@ -187,7 +206,7 @@ class HandClear(Requirement):
         if batch is None or batch[0] is not postures:
             batch = self._batch = [postures, 0, None]
         batch[1] += 1
-        if batch[2] is None and batch[1] > _ROWS_ALONE:
+        if batch[2] is None and batch[1] > max(_ROWS_ALONE, len(postures) // _ROWS_PER_CALL):
             batch[2] = self._placements(postures, np.arange(len(postures)))
         if batch[2] is not None:
             mid, yaw = batch[2]
@@ -198,6 +217,8 @@ class HandClear(Requirement):
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
         return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
+
+    batch_context = _pads_context
 
 
 class _PadsRequirement(Requirement):
@@ -214,6 +235,8 @@ class _PadsRequirement(Requirement):
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._values(*_batch_pads(self.arm, postures))
+
+    batch_context = _pads_context
 
     def evaluate_rows(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
@@ -297,6 +320,9 @@ class TravelCost(Cost):
     ) -> NDArray[np.float64]:
         return self.evaluate(postures[rows])  # each row's value is its own
 
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()
+
 
 class BodyClear(Requirement):
     """Constraint 4: the whole body at its goal overlaps nothing (obstacles, object, itself).
@@ -337,6 +363,9 @@ class BodyClear(Requirement):
                 near = self.checker.min_distance(q, False)
             out[i] = max(0.0, c - near, oc - obstacles)
         return out
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()  # one MuJoCo query per posture
 
 
 class GraspOnTarget(_PadsRequirement):
@@ -479,6 +508,8 @@ class MovementClear(Requirement):
         self.order = _coarse_to_fine(moments)
         self._orders: dict[int, list[int]] = {}
         self.moments_checked = 0
+        # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
+        self._known: dict[bytes, dict[int, float]] = {}
         self._start_clearance = max(0.0, self._distance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -565,10 +596,42 @@ class MovementClear(Requirement):
         that to the chain's actual motion (:meth:`exact_clearance`), and only when it fails
         that is its interval examined finely (:meth:`interval_shortfall`).  Distances are
         geometric (:meth:`~prehension.collision.CollisionChecker.clearance`).
+
+        Each moment's verdict on a via (clear, or its value) is kept: the via asked about
+        again, from whichever moment failed last, asks MuJoCo only about moments not yet
+        examined for it, and gets the same answer as if it asked about them all again.
         """
+        known = self._known.get(key := np.asarray(via, dtype=np.float64).tobytes())
+        if known is None:
+            known = {}
+            if len(self._known) < _KNOWN_VIAS:
+                self._known[key] = known
+        path: NDArray[np.float64] | None = None
+        outside = known.get(-1)
+        if outside is None:
+            path = self.postures(via)
+            outside = known[-1] = self._outside(via, path)
+        if outside:
+            self.moments_checked += 1
+            return outside
+        order = self._order()
+        for n, i in enumerate(order, start=1):
+            value = known.get(i)
+            if value is None:
+                if path is None:
+                    path = self.postures(via)
+                value = known[i] = self._moment_shortfall(via, path, i)
+            if value:
+                self.killer = i
+                self.moments_checked += n
+                return value
+        self.moments_checked += len(order)
+        return 0.0
+
+    def _outside(self, via: NDArray[np.float64], path: NDArray[np.float64]) -> float:
+        """0 when every moment ``path`` (g, 9) of the movement through ``via`` lies within the
+        joint ranges, else 1 mm plus how far past a limit the body would be carried [m]."""
         offset = via - self.start
-        main, bump, reach = self._main_part, self.via, self.reach
-        path = main + offset * bump[:, None]  # (g, 9)
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
         # by more than rounding; only otherwise is every moment examined.
@@ -579,42 +642,41 @@ class MovementClear(Requirement):
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
         ):
-            # Out of range: the body would be carried that far past a limit [m].
-            self.moments_checked += 1
-            return float(0.001 + np.maximum(outside, 0.0) @ reach)
-        clearance = self._distance
-        order = self._order()
-        for n, i in enumerate(order, start=1):
-            q = path[i]
-            dist = clearance(q)
-            if dist >= 0.0:
-                prev = path[i - 1] if i else self.start
-                if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
-                    continue
-                need = self.exact_clearance(prev, q)
-                if dist >= need:
-                    continue
-                if self.refine_depth:
-                    short = self.interval_shortfall(
-                        via,
-                        float(self.u[i - 1]) if i else 0.0,
-                        prev,
-                        clearance(prev) if i else self._start_clearance,
-                        float(self.u[i]),
-                        q,
-                        dist,
-                        self.refine_depth,
-                    )
-                    if short <= 0.0:
-                        continue
-                    need = dist + short
-            else:
-                need = 0.0
-            self.killer = i
-            self.moments_checked += n
-            return float(need - dist + 0.001)
-        self.moments_checked += len(order)
+            return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
         return 0.0
+
+    def _moment_shortfall(
+        self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
+    ) -> float:
+        """0 when moment ``i`` of the movement through ``via`` (moments ``path``, (g, 9))
+        keeps its required clearance, else the shortfall plus 1 mm [m]."""
+        clearance, reach = self._distance, self.reach
+        q = path[i]
+        dist = clearance(q)
+        if dist >= 0.0:
+            prev = path[i - 1] if i else self.start
+            if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
+                return 0.0
+            need = self.exact_clearance(prev, q)
+            if dist >= need:
+                return 0.0
+            if self.refine_depth:
+                short = self.interval_shortfall(
+                    via,
+                    float(self.u[i - 1]) if i else 0.0,
+                    prev,
+                    clearance(prev) if i else self._start_clearance,
+                    float(self.u[i]),
+                    q,
+                    dist,
+                    self.refine_depth,
+                )
+                if short <= 0.0:
+                    return 0.0
+                need = dist + short
+        else:
+            need = 0.0
+        return float(need - dist + 0.001)
 
     def check(self, via: NDArray[np.float64]) -> bool:
         """Whether the movement through ``via`` is clear at every moment."""
@@ -625,6 +687,19 @@ class MovementClear(Requirement):
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
         return self.violation(postures[index])
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()  # the via's own movement (and the moment that failed last: stateful)
+
+    #: A failing via's value is the shortfall at the first moment found to fail, checked
+    #: from the one that failed last (:attr:`killer`); whether a via is clear is not.
+    stateful = True
+
+    def snapshot(self) -> object:
+        return self.killer
+
+    def restore(self, state: object) -> None:
+        self.killer = int(state)  # type: ignore[call-overload]
 
 
 class ViaCost(Cost):
@@ -653,6 +728,9 @@ class ViaCost(Cost):
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
     ) -> NDArray[np.float64]:
         return self.evaluate(postures[rows])  # each row's value is its own
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()
 
 
 def _coarse_to_fine(n: int) -> np.ndarray:
