@@ -48,6 +48,7 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "shell_in_range": True,
     "hand_retries": 0,
     "goal_obstacle_clearance": 0.0,
+    "via_descent": True,
 }
 
 
@@ -153,6 +154,12 @@ class PlannerParams:
             close from the goal and the servos settle there, and a digit that closes onto an
             obstacle presses the hand into the object; 0 keeps ``goal_clearance`` alone (the
             article's one clearance).
+        via_descent: once a clear via is found, cut its joints' offsets from the start
+            (to zero or by half, whole lattice steps) while the movement stays clear and the
+            back-and-forth gets cheaper (:func:`~prehension.via_descent.cheapen_via`): the
+            cheaper clear postures that the article's evaluation of every posture of each
+            shell would rank first, and that the sampled shells (``via_shell_budget``) miss.
+            ``False`` keeps the sampled via (the physical preset).
     """
 
     grain: float = 0.01
@@ -188,6 +195,7 @@ class PlannerParams:
     shell_in_range: bool = False
     hand_retries: int = 6
     goal_obstacle_clearance: float = 0.003
+    via_descent: bool = False
 
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
@@ -230,6 +238,7 @@ class PlannerParams:
             "goal_object_clear",
             "via_until_clear",
             "shell_in_range",
+            "via_descent",
         ):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise v.InvalidInputError(

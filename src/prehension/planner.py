@@ -69,6 +69,7 @@ from prehension.refine import (
 )
 from prehension.scene import Scene, check_start
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
+from prehension.via_descent import cheapen_via
 
 
 @dataclass(frozen=True)
@@ -719,7 +720,8 @@ class Planner:
                 in_range=p.shell_in_range,
             )
 
-        out = run(retrieve(via_h, vcands, self.rng), retrieved=len(vcands))
+        most_promising = retrieve(via_h, vcands, self.rng)
+        out = run(most_promising, retrieved=len(vcands))
         rounds, evaluated = 1, out.evaluated
         while not out.choice.acceptable and rounds < p.via_rounds:
             # Re-plan from the least colliding via found so far, pushed away from what it
@@ -736,13 +738,22 @@ class Planner:
             # A last push on the least colliding via (often a near miss by then).
             pushed = repelled_via(clear, arm.lower, arm.upper, iterations=60, via=choice.posture)
             choice = via_h.select(pushed[None, :], self.rng, bound=choice.key) or choice
+        shell_found = out.shell
+        if p.via_descent and choice.acceptable:
+            # The cheaper clear vias that full shells would hold (see prehension.via_descent).
+            choice, n_cut = cheapen_via(via_h, choice, q0, joints, step, self.rng, p.coupled)
+            evaluated += n_cut
+            if rounds == 1:  # found where the full search would have found it
+                cols = list(joints)
+                offset = np.abs(choice.posture - most_promising.posture)[cols] / step[cols]
+                shell_found = min(shell_found, int(np.ceil(offset.max() - 1e-9)))
         via = choice.posture.copy()
-        if out.shell == 0:
+        if shell_found == 0:
             source = "start" if np.array_equal(via, q0) else "retrieval"
         else:
-            source = f"shell {out.shell}"
+            source = f"shell {shell_found}"
         return _ViaFound(
-            via, choice.acceptable, source, out.shell, out.deadline * rounds, evaluated, clear, T
+            via, choice.acceptable, source, shell_found, out.deadline * rounds, evaluated, clear, T
         )
 
     def recheck(self, scene: Scene, plan: Plan, factor: int = 10) -> Clearance:

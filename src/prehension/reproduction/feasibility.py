@@ -9,7 +9,10 @@ around the object behind the hand, or around an obstacle, needs via offsets of 1
 joint's range.  :func:`run_via_lattice_sweep`
 plans the Fig. 4 grasp and the Figs. 10-11 obstacle grasp with fresh planners over several
 seeds, one via-search parameter at a time changed from the article preset, and records the
-fraction with a clear movement.
+fraction with a clear movement, and for the Fig. 4 grasp the fractions of its clear movements
+in which the thumb's and the index finger's reversal joints reverse (the article: the index
+does, the thumb does not), which the sampled via offsets decide unless ``via_descent`` cuts
+them.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from prehension.reproduction.fits import _fmt
 #: The via-search parameters swept and their values (the article preset's first).
 SWEEPS: dict[str, tuple[Any, ...]] = {
     "via_until_clear": (True, False),
+    "via_descent": (True, False),
     "shell_in_range": (True, False),
     "via_shell_budget": (64, 256, 1024),
     "via_grain": (None, 0.03, 0.05),
@@ -48,16 +52,26 @@ def run_via_lattice_sweep(opts: RunOptions, seeds: int = SEEDS) -> dict[str, Any
             Cylinder(pos=(bx, by), diameter=bd), [Cylinder(pos=(ox, oy), diameter=od)]
         ),
     }
+    from prehension.reproduction.tasks import _kinematics
+
     rows = []
     for field, values in SWEEPS.items():
         for value in values:
             row: dict[str, Any] = {"parameter": field, "value": value}
             for name, scene in scenes.items():
-                ok = 0
-                for s in range(opts.seed, opts.seed + seeds):
-                    params = PlannerParams.article(**{field: value})
-                    ok += Planner(params, rng=np.random.default_rng(s)).plan(scene).feasible
-                row[name] = ok / seeds
+                plans = [
+                    Planner(
+                        PlannerParams.article(**{field: value}), rng=np.random.default_rng(s)
+                    ).plan(scene)
+                    for s in range(opts.seed, opts.seed + seeds)
+                ]
+                ok = [p for p in plans if p.feasible]
+                row[name] = len(ok) / seeds
+                if name == "fig4":
+                    m = [_kinematics(p.trajectory) for p in ok]
+                    for joint in ("thumb", "index"):
+                        rev = [bool(x[f"{joint}_reverses"]) for x in m]
+                        row[f"fig4_{joint}_reverses"] = float(np.mean(rev)) if rev else None
             rows.append(row)
     data = {"seeds": [opts.seed, opts.seed + seeds - 1], "rows": rows}
     write_json(opts.out / "via_lattice.json", data)
@@ -83,12 +97,24 @@ def via_lattice_markdown(data: dict[str, Any]) -> str:
         "`via_grain`: the via lattice (none: the goal's 1 %). The Fig. 4 grasp needs via "
         "offsets beyond the 15 shells of 1 % that the deadline allows, and far shells are "
         "mostly outside the joint ranges: stopping at the deadline, or sampling the whole "
-        "shell, leaves most of these movements not clear.",
+        "shell, leaves most of these movements not clear. `via_descent`: a clear via's offsets "
+        "from the start cut while the movement stays clear and gets cheaper (no: the sampled "
+        "via as found). The reversal columns give, over the clear Fig. 4 movements, the "
+        "fraction in which the thumb's interphalangeal joint and the index finger's proximal "
+        "joint reverse (the article: the index does, the thumb does not): with the sampled "
+        "via either one reverses when its random via offset exceeds its net displacement; "
+        "the cut via keeps only the offsets the detour needs, mostly the arm's and the thumb "
+        "base's (the longest lever of the hand), and then neither digit joint reverses.",
         "",
-        "| parameter | value | Fig. 4 grasp clear | obstacle grasp clear |",
-        "|---|---|---|---|",
+        "| parameter | value | Fig. 4 grasp clear | thumb reverses | index reverses "
+        "| obstacle grasp clear |",
+        "|---|---|---|---|---|---|",
     ]
     for r in data["rows"]:
         val = "none" if r["value"] is None else _fmt(r["value"])
-        lines.append(f"| `{r['parameter']}` | {val} | {_fmt(r['fig4'])} | {_fmt(r['obstacle'])} |")
+        lines.append(
+            f"| `{r['parameter']}` | {val} | {_fmt(r['fig4'])} | "
+            f"{_fmt(r.get('fig4_thumb_reverses'))} | {_fmt(r.get('fig4_index_reverses'))} | "
+            f"{_fmt(r['obstacle'])} |"
+        )
     return "\n".join(lines)

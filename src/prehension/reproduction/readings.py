@@ -98,7 +98,8 @@ PRESET_READING = Reading(
     "digits nearly closed at the start; rectangle centred on the midline, 15-25 cm beyond "
     "the resting hand; misses of constraints 2 and 5 ranked; the via moves the digits; one "
     "planner per grain planning its 600 grasps in sequence; a movement not clear by the via "
-    "deadline withheld and its via search continued, a shell at a time, until one is clear",
+    "deadline withheld and its via search continued, a shell at a time, until one is clear; "
+    "the clear via's offsets from the start cut while the movement stays clear",
     "see the rows below",
 )
 
@@ -170,6 +171,16 @@ READINGS: tuple[Reading, ...] = (
         "the via search uses 'the same basic machinery' as the goal's and evaluates the "
         "postures of each shell; both presets sample 64 per via shell for speed",
         params={"via_shell_budget": 1024},
+    ),
+    Reading(
+        "via-sampled",
+        "which posture of the via shells is taken",
+        "the clear via as sampled, its offsets from the start not cut (the physical preset's)",
+        "the article evaluates every posture of each shell and keeps the clear movement with "
+        "the cheapest back-and-forth, the via as close to the start as possible (Fig. 1E "
+        "and the via constraints); the preset cuts a sampled clear via's offsets towards "
+        "the start while the movement stays clear, postures the full shells hold",
+        params={"via_descent": False},
     ),
     Reading(
         "via-stop-at-deadline",

@@ -1,0 +1,75 @@
+"""The article preset's via descent: the cheaper clear vias that full shells would hold."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prehension.constraints import Hierarchy
+from prehension.grasp import MovementClear, ViaCost
+from prehension.planner import Plan, Planner, PlannerParams
+from prehension.reproduction.common import FIG4_OBJECT
+from prehension.scene import Cylinder, Scene, compose
+from prehension.via_descent import cheapen_via
+
+
+def _fig4() -> Scene:
+    x, y, d = FIG4_OBJECT
+    return compose(Cylinder(pos=(x, y), diameter=d))
+
+
+def _via_hierarchy(planner: Planner, scene: Scene, plan: Plan) -> Hierarchy:
+    """The article preset's via hierarchy for ``plan``'s movement (constraint 7, its cost)."""
+    p = planner.params
+    clear = MovementClear(
+        planner.checker(scene),
+        scene.arm,
+        plan.start,
+        plan.goal,
+        p.g,
+        max_clearance=p.moment_clearance,
+        refine_depth=p.moment_halvings,
+    )
+    return Hierarchy([clear, ViaCost(plan.start, np.asarray(p.expense), plan.movement_time)])
+
+
+def test_descent_cuts_the_sampled_via_towards_the_start_and_keeps_it_clear() -> None:
+    scene = _fig4()
+    sampled = Planner(PlannerParams.article(via_descent=False), rng=np.random.default_rng(0)).plan(
+        scene
+    )
+    planner = Planner(PlannerParams.article(), rng=np.random.default_rng(0))
+    cut = planner.plan(scene)
+    assert sampled.feasible and cut.feasible
+    # The same search up to the descent (the same goal), then cuts of the sampled via.
+    assert np.array_equal(sampled.goal, cut.goal)
+    q0 = cut.start
+    before, after = sampled.via - q0, cut.via - q0
+    assert (np.abs(after) <= np.abs(before) + 1e-12).all()
+    moved = after != 0
+    assert (np.sign(after[moved]) == np.sign(before[moved])).all()
+    assert np.abs(after).sum() < np.abs(before).sum()  # something was cut
+    k = after / (planner.params.via_lattice * scene.arm.span)
+    assert np.allclose(k, np.round(k), atol=1e-6)  # still on the via lattice
+    # Still clear, and cheaper (the via hierarchy's two levels).
+    values = _via_hierarchy(planner, scene, cut).evaluate_all(np.vstack((cut.via, sampled.via)))
+    assert values[0, 0] == 0.0 and values[1, 0] == 0.0
+    assert values[0, 1] < values[1, 1]
+
+
+def test_the_planners_via_is_a_fixed_point_of_the_descent() -> None:
+    scene = _fig4()
+    planner = Planner(PlannerParams.article(), rng=np.random.default_rng(0))
+    plan = planner.plan(scene)
+    h = _via_hierarchy(planner, scene, plan)
+    best = h.select(plan.via[None, :], np.random.default_rng(1))
+    assert best is not None and best.acceptable
+    step = planner.params.via_lattice * scene.arm.span
+    again, n = cheapen_via(h, best, plan.start, range(9), step, np.random.default_rng(2))
+    # No cut of the planner's via is clear and cheaper: the descent returns it unchanged.
+    assert np.array_equal(again.posture, plan.via)
+    assert n > 0
+
+
+def test_physical_preset_keeps_the_sampled_via() -> None:
+    assert not PlannerParams.physical().via_descent
+    assert PlannerParams.article().via_descent
