@@ -205,9 +205,15 @@ def test_every_reading_runs_and_changes_what_it_names(tmp_path: Path) -> None:
     sweep = data["via_search"]["rows"]
     assert {r["parameter"] for r in sweep} == {
         "via_until_clear",
+        "via_descent",
         "shell_in_range",
         "via_shell_budget",
         "via_grain",
     }
 
     assert all(0.0 <= r["fig4"] <= 1.0 and 0.0 <= r["obstacle"] <= 1.0 for r in sweep)
+    for r in sweep:  # the Fig. 4 reversal fractions, over its clear movements
+        for joint in ("thumb", "index"):
+            frac = r[f"fig4_{joint}_reverses"]
+            assert (frac is None) == (r["fig4"] == 0.0)
+            assert frac is None or 0.0 <= frac <= 1.0

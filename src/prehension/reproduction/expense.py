@@ -16,6 +16,11 @@ EXPENSE_N = 20
 
 EXPENSE_RAISED = 3.0
 
+#: The mechanism rows: targets planned with ONE planner seed (one stored memory) in every
+#: condition, and the constraint-5 tolerance [m] swept beside the preset's own.
+SAME_MEMORY_N = 4
+SAME_MEMORY_TOLERANCE = 0.005
+
 
 def reproduce_expense(opts: RunOptions) -> dict[str, Any]:
     """The 1995 compensation result: raising one arm joint's expense (to 3, others 1) and the
@@ -79,6 +84,7 @@ def reproduce_expense(opts: RunOptions) -> dict[str, Any]:
         feasible_fraction=feasible_fraction(report.rows, lambda r: r["task"]["condition"]),
         measures_on="targets feasible in both conditions",
         per_joint=per,
+        same_memory=_same_memory(opts, x[:SAME_MEMORY_N], y[:SAME_MEMORY_N], conds),
     )
     plt = _plt()
     fig, ax = plt.subplots(1, 1, figsize=(6, 4))
@@ -99,6 +105,54 @@ def reproduce_expense(opts: RunOptions) -> dict[str, Any]:
     )
     ax.legend(fontsize=8)
     return _finish("expense", opts, fig, data)
+
+
+def _same_memory(
+    opts: RunOptions,
+    xs: NDArray[np.float64],
+    ys: NDArray[np.float64],
+    conds: dict[str, tuple[float, ...]],
+) -> list[dict[str, Any]]:
+    """Per constraint-5 tolerance (the preset's and 5 mm): each target planned in every
+    condition by a planner with the same seed (the same stored postures), so that only the
+    expense differs; the fraction of (target, joint) pairs whose goal changes when that
+    joint is made dearer, and the raised joint's mean change of displacement [deg] over the
+    pairs feasible in both."""
+    from prehension.planner import Planner
+    from prehension.reproduction.common import preset_params
+    from prehension.scene import Cylinder, compose
+
+    own = float(preset_params(opts.preset, **opts.params).grasp_tolerance)
+    out = []
+    for tol in sorted({own, SAME_MEMORY_TOLERANCE}):
+        changed, delta = [], []
+        for i, (x, y) in enumerate(zip(xs.tolist(), ys.tolist())):
+            scene = compose(Cylinder(pos=(x, y), diameter=0.04))
+            plans = {
+                c: Planner(
+                    preset_params(
+                        opts.preset, **{**opts.params, "grasp_tolerance": tol}, expense=k
+                    ),
+                    rng=np.random.default_rng([opts.seed, i]),
+                ).plan(scene)
+                for c, k in conds.items()
+            }
+            base = plans["baseline"]
+            for j, nm in enumerate(("shoulder", "elbow", "wrist")):
+                if base.feasible and plans[nm].feasible:
+                    changed.append(float(not np.array_equal(base.goal, plans[nm].goal)))
+                    a = abs(base.goal[j] - base.start[j])
+                    b = abs(plans[nm].goal[j] - plans[nm].start[j])
+                    delta.append(float(np.degrees(b - a)))
+        out.append(
+            {
+                "grasp_tolerance_m": tol,
+                "pairs": len(changed),
+                "fraction_goal_changed": _mean(changed),
+                "raised_joint_mean_change_deg": _mean(delta),
+            }
+        )
+    return out
 
 
 def _compare_expense(d: dict[str, Any]) -> list[dict[str, Any]]:
@@ -123,6 +177,23 @@ def _compare_expense(d: dict[str, Any]) -> list[dict[str, Any]]:
                 _verdict(ok, why),
             )
         )
+    same = d.get("same_memory") or []
+    if same:
+        out.append(
+            _cmp(
+                "mechanism: one memory for all conditions; per constraint-5 tolerance "
+                + " / ".join(f"{100 * e['grasp_tolerance_m']:g} cm" for e in same)
+                + ": fraction of (target, joint) pairs whose goal changes when the joint is "
+                "dearer; the dearer joint's mean change of displacement [deg] (reference)",
+                "a dearer joint moves less (1995 model; constraint 6)",
+                " / ".join(
+                    f"{_fmt(e['fraction_goal_changed'])}, {_fmt(e['raised_joint_mean_change_deg'])}"
+                    f" (n={e['pairs']})"
+                    for e in same
+                ),
+                "not measurable: the mechanism behind the rows above, see the notes",
+            )
+        )
     return out
 
 
@@ -135,5 +206,14 @@ NOTE = (
     "to compensate; the elbow and the wrist trade (a dearer elbow moves less and the "
     "wrist makes up for it, see `other_joints_mean_change_deg` in expense.json), while our "
     "wrist hardly moves at the goal even at expense 1 (see the table), so what it saves "
-    "is small in degrees."
+    "is small in degrees. Each condition's grasps are planned by planners of their own "
+    "seeds, so the rows above compare different stored memories as well as different "
+    "expenses. The mechanism row plans the first targets with one seed (one memory) in "
+    "every condition: under the article preset a dearer joint then changes no goal at "
+    "all, because constraint 5 is ranked (the closest grasp point found wins) and "
+    "constraint 6, the arm's travel cost, only breaks exact ties of constraint 5, which "
+    "the lattice postures never make; a 5 mm tolerance on constraint 5 leaves too few "
+    "lattice postures within it to trade either. The physical preset's goal lies on the "
+    "family of exact grasps, where the cheapest member (constraint 6) wins, so its "
+    "expense moves the goal."
 )
