@@ -92,15 +92,23 @@ def test_diffusion_goes_on_past_its_deadline_only_until_acceptable() -> None:
 
 def test_article_preset_finds_the_fig4_movement_clear_past_the_deadline() -> None:
     """The Fig. 4 grasp needs via offsets beyond 15 shells of 1 %; the article preset goes on
-    until the movement is clear, the next via deadline one up (found at the deadline)."""
+    until the movement is clear.  The next via deadline follows the shell the via lies in
+    once its offsets are cut (``via_descent``: where a full search would have found it):
+    one up when that is at or past the deadline, one down when before it."""
     scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
     stopped = 0
     for seed in range(3):
         plan = Planner(PlannerParams.article(), rng=np.random.default_rng(seed)).plan(scene)
         assert plan.feasible, plan.reason
+        found = int(plan.via_source.removeprefix("shell "))
         assert plan.via_deadline_after == plan.via_deadline_before + (
-            1 if plan.via_cycles >= plan.via_deadline_before else -1
+            1 if found >= plan.via_deadline_before else -1
         )
+        sampled = Planner(
+            PlannerParams.article(via_descent=False), rng=np.random.default_rng(seed)
+        ).plan(scene)
+        assert sampled.via_cycles > sampled.via_deadline_before  # searched past the deadline
+        assert sampled.via_deadline_after == sampled.via_deadline_before + 1
         short = PlannerParams.article(via_until_clear=False)
         stopped += not Planner(short, rng=np.random.default_rng(seed)).plan(scene).feasible
     assert stopped >= 1
