@@ -81,6 +81,7 @@ def other_hands(
     aperture: float,
     count: int,
     spacing: float = np.radians(10.0),
+    chunk: int = 16,
 ) -> list[NDArray[np.float64]]:
     """The hand's next-best goals: up to ``count`` other acceptable hands (constraints 1-3).
 
@@ -88,6 +89,11 @@ def other_hands(
     to ``aperture`` [m] by :func:`refine_hands`, in the order of the pool's finger travel
     cost (constraint 3), cheapest first; those the hand's hierarchy accepts are taken, each
     at least ``spacing`` [rad] from those taken before in some finger joint.
+
+    The hierarchy judges ``chunk`` candidates at a time (one batch of its levels instead
+    of one per candidate); a candidate it accepts, or rejects by less than
+    :data:`_NEAR_MISS` on every level it misses, is judged again alone, so the hands taken
+    are those of judging each alone, in the same order.
     """
     fj = list(FINGER_JOINTS)
     out: list[NDArray[np.float64]] = []
@@ -95,15 +101,40 @@ def other_hands(
         return out
     cost = hand.constraints[-1]
     refined, converged = refine_hands(arm, pool, aperture)
-    for i in np.argsort(cost.evaluate(pool), kind="stable"):
-        q = refined[i]
-        if not converged[i] or any(float(np.abs(q[fj] - t[fj]).max()) < spacing for t in out):
+    order = np.argsort(cost.evaluate(pool), kind="stable")
+    order = order[converged[order]]
+
+    def spaced(q: NDArray[np.float64]) -> bool:
+        return all(float(np.abs(q[fj] - t[fj]).max()) >= spacing for t in out)
+
+    for at in range(0, len(order), max(1, chunk)):
+        rows = [int(i) for i in order[at : at + chunk] if spaced(refined[i])]
+        if not rows:
             continue
-        if hand.acceptable(hand.evaluate_all(q[None, :])[0]):
-            out.append(q)
-            if len(out) >= count:
-                break
+        values = hand.evaluate_all(refined[rows])
+        for i, vals in zip(rows, values):
+            q = refined[i]
+            if not spaced(q) or not _maybe_acceptable(hand, vals):
+                continue
+            if hand.acceptable(hand.evaluate_all(q[None, :])[0]):
+                out.append(q)
+                if len(out) >= count:
+                    return out
     return out
+
+
+#: A miss [m or cost units] below which a level judged within a batch is judged again alone
+#: (a batch's values may differ from a lone row's in the last bits).
+_NEAR_MISS = 1e-9
+
+
+def _maybe_acceptable(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
+    """Whether ``values`` (one candidate's, judged within a batch) meet every requirement
+    or miss each one they miss by less than :data:`_NEAR_MISS`."""
+    return all(
+        bool(c.satisfied(np.asarray(val))) or (c.kind == "requirement" and val < _NEAR_MISS)
+        for c, val in zip(hierarchy.constraints, values)
+    )
 
 
 def arm_family(
