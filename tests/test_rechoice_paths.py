@@ -77,3 +77,49 @@ def test_chunked_hand_rechoice_takes_the_hands_of_one_at_a_time(scenes) -> None:
                 taken += len(plain)
                 refused += count > len(plain)
     assert taken > 0 and refused > 0
+
+
+def _choice(clear: float, miss: float):  # type: ignore[no-untyped-def]
+    from prehension.constraints import Choice
+
+    values = np.array([clear, miss, 1.0])
+    return Choice(0, np.zeros(9), values, (*values.tolist(), 0.5), clear == 0 and miss == 0)
+
+
+def test_hand_rounds_stop_when_the_aperture_closes_too_slowly() -> None:
+    from prehension.planner import _hand_stalls
+
+    # 30 mm short after gaining 4 mm: three more rounds cannot close it.
+    assert _hand_stalls(_choice(0.0, 0.034), _choice(0.0, 0.030), 3)
+    assert _hand_stalls(_choice(0.0, 0.010), _choice(0.0, 0.010), 3)  # no progress
+    # 5 mm short after gaining 10 mm: it may close in the next round.
+    assert not _hand_stalls(_choice(0.0, 0.015), _choice(0.0, 0.005), 1)
+    # A round that cleared an overlapping hand says nothing about its aperture yet.
+    assert not _hand_stalls(_choice(0.002, 0.010), _choice(0.0, 0.030), 3)
+
+
+def test_stalled_hand_rounds_leave_a_wide_box_to_its_other_axis() -> None:
+    """A box too wide along one axis for any clear hand: its rounds there stop before the
+    allowed four, and the plan takes it across the other axis."""
+    import prehension.planner as planner_module
+    from prehension.planner import Planner
+    from prehension.scene import Box, compose
+
+    scene = compose(Box(pos=(0.0, 0.4), size=(0.04, 0.11, 0.09), yaw=1.2))
+    calls: list[int] = []
+    diffuse = planner_module.diffuse
+
+    def counted(hierarchy, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if hierarchy.names[0].startswith("hand"):
+            calls.append(1)
+        return diffuse(hierarchy, *args, **kwargs)
+
+    planner_module.diffuse = counted
+    try:
+        plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    finally:
+        planner_module.diffuse = diffuse
+    assert plan.feasible and plan.grasp_axis is not None
+    assert plan.grasp_axis.width < 0.05
+    # One round for the narrow axis, fewer than all for the wide one.
+    assert 2 < len(calls) < 1 + PlannerParams().hand_rounds

@@ -88,7 +88,10 @@ class PlannerParams:
             diffusion).
         hand_rounds: when no acceptable hand is found by the deadline, diffuse again around
             the best hand found, up to this many rounds in all (1: the article's single
-            diffusion).  Wide objects need the fingers far from any stored posture.
+            diffusion).  Wide objects need the fingers far from any stored posture.  The
+            rounds stop early once a round between clear hands closed the aperture's miss
+            too slowly for the rounds left to close the rest at that rate (a hand shape
+            that is not coming).
         via_grain: lattice step of the via search as a fraction of each joint's range, in
             (0, 0.5]; the via search uses the coarser of this and ``grain``
             (:attr:`via_lattice`).  ``None`` uses ``grain`` alone (one lattice for goal and via,

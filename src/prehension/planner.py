@@ -394,12 +394,16 @@ class Planner:
                 in_range=p.shell_in_range,
             )
 
-        hand_out = hand_search(retrieve(hand, cands, self.rng), retrieved=len(cands))
+        centre = retrieve(hand, cands, self.rng)
+        hand_out = hand_search(centre, retrieved=len(cands))
         rounds = 1
         while not hand_out.choice.acceptable and rounds < p.hand_rounds:
+            if _hand_stalls(centre, hand_out.choice, p.hand_rounds - rounds):
+                break
             # Diffuse again around the best hand found (see PlannerParams.hand_rounds); found
             # after the first round counts as found at the deadline.
-            again = hand_search(hand_out.choice)
+            centre = hand_out.choice
+            again = hand_search(centre)
             hand_out = SearchOutcome(
                 again.choice,
                 self.deadline,
@@ -766,6 +770,17 @@ def _clear_start(checker: CollisionChecker, start: NDArray[np.float64]) -> NDArr
             f"{-dist * 1000:.1f} mm); allowed overlap: none",
         )
     return q0
+
+
+def _hand_stalls(centre: Choice, best: Choice, rounds_left: int) -> bool:
+    """Whether more hand rounds would be in vain: the last round, from the clear hand
+    ``centre`` to the clear hand ``best``, closed the aperture's miss from the window
+    (constraint 2) too slowly for ``rounds_left`` more rounds at that rate to close the rest
+    (see PlannerParams.hand_rounds)."""
+    if centre.values[0] != 0.0 or best.values[0] != 0.0:
+        return False  # a hand that overlaps: its aperture's progress says nothing yet
+    gain = float(centre.values[1] - best.values[1])
+    return gain <= 0.0 or float(best.values[1]) > gain * rounds_left
 
 
 def _source(shell: int) -> str:
