@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from prehension import lattice
 from prehension.collision import CollisionChecker, _prepare
 from prehension.constraints import Constraint, Hierarchy
 from prehension.grasp import (
@@ -547,3 +548,40 @@ def test_the_walk_along_the_cost_chooses_as_the_selection(fig11) -> None:
             assert got is not None and (got.index, got.key) == (want.index, want.key)
             assert _bits(got.values) == _bits(want.values)
     assert decided > 10 and undecided > 0
+
+
+def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
+    """The table a batch of shells was gathered from (:mod:`prehension.lattice`): the pads,
+    the joints that vary and the levels' batch contexts of the batch and of its row slices
+    are those of an unregistered copy, bit for bit; other arrays are not mistaken for it."""
+    arm = fig11[0].arm
+    rng = np.random.default_rng(21)
+    level = HandClear(CollisionChecker(fig11[0]), arm)
+    for t in range(40):
+        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+        groups = lattice_dims(active, bool(t % 2))
+        centre = rng.uniform(arm.lower, arm.upper)
+        step = rng.choice([0.01, 0.03]) * arm.span
+        joined, sizes, _ = draw_shells(
+            centre, int(rng.integers(1, 16)), groups, step, arm.lower, arm.upper, 1024, rng
+        )
+        if not len(joined):
+            continue
+        ends = np.cumsum(sizes).tolist()
+        parts = [joined[e - m : e] for m, e in zip(sizes, ends) if m]
+        for batch in [joined, *parts, joined[3:40], joined[len(joined) // 2 :]]:
+            plain = batch.copy()  # the same numbers, not the registered batch
+            assert lattice.columns(plain) is None and lattice.turns(plain, np.ones(9, bool)) is None
+            assert lattice.columns(batch) is not None
+            assert _bits(lattice.columns(batch)) == _bits(plain.T)
+            want_varying = (plain != plain[0]).any(axis=0)
+            assert np.array_equal(varying_joints(batch), want_varying)
+            assert level.batch_context(batch) == tuple(want_varying.tolist())
+            assert _bits(lattice.turns(batch, want_varying)) == _bits(
+                np.exp(1j * plain[:, want_varying]).T
+            )
+            for got, want in zip(arm.pads(batch), arm.pads(plain)):
+                assert _bits(got) == _bits(want)
+        # Not the batch: a copy of its rows, its columns, a strided view, a 1-D row.
+        for other in (joined[[0, 1]], joined[:, :5], joined[::2], joined[0]):
+            assert lattice.columns(other) is None

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension import lattice
 from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
 from prehension.costs import displacement_deg, travel_cost
@@ -117,12 +118,18 @@ def _pads_context(level: Any, postures: NDArray[np.float64]) -> Hashable:
     the pads: the joints that vary in the batch (:meth:`~prehension.model.Arm.pads`,
     :func:`_rows_pads`), those of :func:`~prehension.model.varying_joints`.  (One function
     for every such level, so that a hierarchy asks once per batch.)"""
-    flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
-    if not len(flat):
+    cols = lattice.columns(postures)
+    if cols is None:
+        flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
+        if not len(flat):
+            return (False,) * 9
+        # (Column by column: the same answer, faster than a reduction across the rows.)
+        cols = (flat != flat[0]).T.copy()
+    elif not cols.shape[1]:
         return (False,) * 9
-    # (Column by column: the same answer, faster than a reduction across the rows.)
-    varying = (flat != flat[0]).T.copy().any(axis=1)
-    return tuple(bool(v) for v in varying)
+    else:
+        cols = cols != cols[:, :1]
+    return tuple(cols.any(axis=1).tolist())
 
 
 def _rows_pads(

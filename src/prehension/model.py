@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension import lattice
 from prehension.paths import model_path
 
 #: The nine joints in the order of the article's Table 1.
@@ -139,6 +140,9 @@ class PlanarPoints:
 
 def varying_joints(postures: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Which joints' angles differ within a batch of postures (n, 9) (:meth:`Arm.pads`)."""
+    cols = lattice.columns(postures)
+    if cols is not None and cols.shape[1]:  # the same test along each joint's column
+        return np.asarray((cols != cols[:, :1]).any(axis=1))
     flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
     return np.asarray((flat != flat[0]).any(axis=0)) if len(flat) else np.zeros(9, dtype=bool)
 
@@ -353,7 +357,9 @@ class Arm:
             return empty, empty.copy()
         if varying is None:
             varying = varying_joints(flat)
-        turns = np.exp(1j * flat[:, varying]).T  # (varying joints, n)
+        turns = lattice.turns(q, varying)  # (varying joints, n)
+        if turns is None:
+            turns = np.exp(1j * flat[:, varying]).T
         e: list[Any] = []
         k = 0
         for j in range(9):

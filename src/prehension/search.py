@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension import lattice
 from prehension.constraints import Choice, Hierarchy
 
 #: Coupled pairs of joints (indices in Table 1 order): index proximal+distal, thumb
@@ -224,13 +225,17 @@ def draw_shells(
     # Each joint's column gathered from its row of the table (a joint outside every group
     # takes its offset-0 entry), then the postures row by row.
     steps = np.ascontiguousarray((np.concatenate(drawn) + deadline).T)  # (dims, m)
+    index = np.concatenate((steps, np.full((1, steps.shape[1]), deadline)))[column]  # (9, m)
     columns = np.empty((n, steps.shape[1]))
     for j in range(n):
         if fixed[j]:
             columns[j] = angles[j, deadline]
         else:
-            np.take(angles[j], steps[column[j]], out=columns[j])
-    return np.ascontiguousarray(columns.T), sizes, np.concatenate(ties)
+            np.take(angles[j], index[j], out=columns[j])
+    postures = np.ascontiguousarray(columns.T)
+    # The table and the columns beside the batch (:mod:`prehension.lattice`).
+    lattice.register(postures, columns, angles, index)
+    return postures, sizes, np.concatenate(ties)
 
 
 def step_bounds(

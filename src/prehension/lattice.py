@@ -1,0 +1,107 @@
+"""A batch of lattice postures and the table of joint angles it was gathered from.
+
+A diffusion's shells hold thousands of postures, but each joint takes only a few angles in
+them (``2 d + 1`` for shells up to ``d``): the postures are gathered from a table of each
+joint's angles (:func:`prehension.search.draw_shells`).  Registering that table beside the
+batch lets a per-angle function of the postures be computed once per angle and gathered,
+the same numbers as computing it for every posture (the forward kinematics' complex
+exponentials, :meth:`prehension.model.Arm.pads`), and questions about the batch's columns
+(which joints vary, :func:`prehension.model.varying_joints`) be answered from the joints'
+columns, contiguous, rather than across the rows.
+
+The batch is recognised by identity (the array object drawn, not changed while it is
+judged), and so are its row slices (views of it); each thread keeps its own registration.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class _Registered(threading.local):
+    """Each thread's last registered batch."""
+
+    def __init__(self) -> None:
+        self.postures: NDArray[np.float64] | None = None
+        self.columns = np.zeros((9, 0))
+        self.angles = np.zeros((9, 0))
+        self.index = np.zeros((9, 0), dtype=np.int64)
+        self.turns: NDArray[np.complex128] | None = None
+        self.address = 0
+
+
+_LAST = _Registered()
+
+
+def register(
+    postures: NDArray[np.float64],
+    columns: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    index: NDArray[np.int64],
+) -> None:
+    """Record that ``postures[i, j]`` is ``columns[j, i]`` and ``angles[j, index[j, i]]``.
+
+    Args:
+        postures: the batch, shape (n, 9), C-contiguous, as it will be judged (this very
+            object; neither it nor the other arrays may change afterwards).
+        columns: the batch transposed, shape (9, n), C-contiguous.
+        angles: each joint's angles [rad], shape (9, a).
+        index: each joint's entry of ``angles`` for each posture, shape (9, n).
+    """
+    last = _LAST
+    last.postures, last.columns, last.angles, last.index = postures, columns, angles, index
+    last.turns = None
+    last.address = int(postures.__array_interface__["data"][0])
+
+
+def _rows(postures: NDArray[np.float64]) -> slice | None:
+    """The rows of the registered batch that ``postures`` is (itself or a row slice of it)."""
+    whole = _LAST.postures
+    if whole is None:
+        return None
+    if postures is whole:
+        return slice(0, len(postures))
+    if (
+        not isinstance(postures, np.ndarray)
+        or postures.ndim != 2
+        or postures.strides != whole.strides
+        or postures.shape[1] != whole.shape[1]
+        or postures.base is not whole
+    ):
+        return None
+    start, rest = divmod(
+        int(postures.__array_interface__["data"][0]) - _LAST.address, postures.strides[0]
+    )
+    if rest or start < 0 or start + postures.shape[0] > len(_LAST.columns[0]):
+        return None
+    return slice(start, start + len(postures))
+
+
+def columns(postures: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """``postures.T`` as rows of the registered batch's contiguous columns, shape (9, n);
+    ``None`` for any other batch."""
+    rows = _rows(postures)
+    return None if rows is None else _LAST.columns[:, rows]
+
+
+def turns(
+    postures: NDArray[np.float64], joints: NDArray[np.bool_]
+) -> NDArray[np.complex128] | None:
+    """``np.exp(1j * postures[:, joints]).T`` of the registered batch (or rows of it), shape
+    (joints, n), computed once per angle of the table and gathered (the same complex
+    exponential of the same angle, bit for bit); ``None`` for any other batch."""
+    rows = _rows(postures)
+    if rows is None:
+        return None
+    last = _LAST
+    if last.turns is None:
+        last.turns = np.exp(1j * last.angles)
+    table, index = last.turns, last.index[:, rows]
+    chosen = np.flatnonzero(joints)
+    out = np.empty((len(chosen), index.shape[1]), dtype=np.complex128)
+    for k, j in enumerate(chosen.tolist()):
+        np.take(table[j], index[j], out=out[k])
+    return out
