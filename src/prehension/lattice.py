@@ -16,6 +16,7 @@ judged), and so are its row slices (views of it); each thread keeps its own regi
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,7 +29,7 @@ class _Registered(threading.local):
         self.postures: NDArray[np.float64] | None = None
         self.columns = np.zeros((9, 0))
         self.angles = np.zeros((9, 0))
-        self.index = np.zeros((9, 0), dtype=np.int64)
+        self.index: Sequence[NDArray[np.int64] | int] = ()
         self.turns: NDArray[np.complex128] | None = None
         self.address = 0
 
@@ -40,16 +41,17 @@ def register(
     postures: NDArray[np.float64],
     columns: NDArray[np.float64],
     angles: NDArray[np.float64],
-    index: NDArray[np.int64],
+    index: Sequence[NDArray[np.int64] | int],
 ) -> None:
-    """Record that ``postures[i, j]`` is ``columns[j, i]`` and ``angles[j, index[j, i]]``.
+    """Record that ``postures[i, j]`` is ``columns[j, i]`` and ``angles[j, index[j][i]]``
+    (``angles[j, index[j]]`` for a joint whose entry is one number).
 
     Args:
         postures: the batch, shape (n, 9), C-contiguous, as it will be judged (this very
             object; neither it nor the other arrays may change afterwards).
         columns: the batch transposed, shape (9, n), C-contiguous.
         angles: each joint's angles [rad], shape (9, a).
-        index: each joint's entry of ``angles`` for each posture, shape (9, n).
+        index: each joint's entries of ``angles``, shape (n,) each, or one entry for all.
     """
     last = _LAST
     last.postures, last.columns, last.angles, last.index = postures, columns, angles, index
@@ -99,9 +101,13 @@ def turns(
     last = _LAST
     if last.turns is None:
         last.turns = np.exp(1j * last.angles)
-    table, index = last.turns, last.index[:, rows]
+    table = last.turns
     chosen = np.flatnonzero(joints)
-    out = np.empty((len(chosen), index.shape[1]), dtype=np.complex128)
+    out = np.empty((len(chosen), rows.stop - rows.start), dtype=np.complex128)
     for k, j in enumerate(chosen.tolist()):
-        np.take(table[j], index[j], out=out[k])
+        at = last.index[j]
+        if isinstance(at, int):
+            out[k] = table[j, at]
+        else:
+            np.take(table[j], at[rows], out=out[k])
     return out

@@ -64,7 +64,7 @@ def shell_offsets(k: int, n: int, budget: int, rng: np.random.Generator) -> NDAr
     out = rng.integers(-k, k + 1, size=(budget, n))
     face = rng.integers(0, n, size=budget)
     sign = np.where(rng.random(budget) < 0.5, -k, k)
-    out[np.arange(budget), face] = sign
+    out.reshape(-1)[np.arange(budget) * n + face] = sign  # (row, face) of the C-order rows
     return out
 
 
@@ -224,14 +224,22 @@ def draw_shells(
         return np.zeros((0, n)), sizes, np.zeros(0)
     # Each joint's column gathered from its row of the table (a joint outside every group
     # takes its offset-0 entry), then the postures row by row.
-    steps = np.ascontiguousarray((np.concatenate(drawn) + deadline).T)  # (dims, m)
-    index = np.concatenate((steps, np.full((1, steps.shape[1]), deadline)))[column]  # (9, m)
+    # (Each shell's offsets shifted into the table's columns, dimension by dimension.)
+    steps = np.empty((len(groups), sum(sizes)), dtype=np.int64)  # (dims, m)
+    begin = 0
+    for offsets in drawn:
+        end = begin + len(offsets)
+        np.add(offsets.T, deadline, out=steps[:, begin:end])
+        begin = end
+    index: list[NDArray[np.int64] | int] = [
+        deadline if fixed[j] else steps[column[j]] for j in range(n)
+    ]
     columns = np.empty((n, steps.shape[1]))
-    for j in range(n):
-        if fixed[j]:
-            columns[j] = angles[j, deadline]
+    for j, at in enumerate(index):
+        if isinstance(at, int):
+            columns[j] = angles[j, at]
         else:
-            np.take(angles[j], index[j], out=columns[j])
+            np.take(angles[j], at, out=columns[j])
     postures = np.ascontiguousarray(columns.T)
     # The table and the columns beside the batch (:mod:`prehension.lattice`).
     lattice.register(postures, columns, angles, index)
