@@ -18,6 +18,7 @@ import pytest
 from prehension import lattice
 from prehension.collision import CollisionChecker, _prepare
 from prehension.constraints import Constraint, Hierarchy
+from prehension.costs import row_sums
 from prehension.grasp import (
     ApertureMatch,
     BodyClear,
@@ -585,3 +586,52 @@ def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
         # Not the batch: a copy of its rows, its columns, a strided view, a 1-D row.
         for other in (joined[[0, 1]], joined[:, :5], joined[::2], joined[0]):
             assert lattice.columns(other) is None
+
+
+def test_row_sums_add_as_numpy_sums_a_row() -> None:
+    """:func:`row_sums` over columns: NumPy's sum of each row, bit for bit, for every row
+    length it takes (fewer than 8 entries), wherever the rows lie in memory; longer rows
+    are refused."""
+    rng = np.random.default_rng(4)
+    for m in range(8):
+        for shift in range(4):  # rows at several offsets from an allocation's start
+            block = np.exp(rng.normal(0.0, 8.0, 20_000 * m + shift))
+            block *= rng.choice([-1.0, 1.0], block.shape)
+            rows = block[shift:].reshape(20_000, m)
+            assert _bits(row_sums(np.ascontiguousarray(rows.T))) == _bits(rows.sum(axis=-1))
+    with pytest.raises(ValueError, match="row_sums"):
+        row_sums(np.zeros((8, 3)))
+
+
+def test_travel_costs_of_drawn_shells_are_those_of_their_rows(fig11) -> None:
+    """A travel cost level over a batch of shells, valued once per angle of the table and
+    gathered, and over rows of it: the values of an unregistered copy, bit for bit (with an
+    instructed time; without one every posture's own common time)."""
+    arm, start = fig11[0].arm, fig11[0].start
+    rng = np.random.default_rng(5)
+    expense = np.asarray(PlannerParams().expense)
+    for t in range(24):
+        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+        centre = rng.uniform(arm.lower, arm.upper)
+        joined, _, _ = draw_shells(
+            centre,
+            int(rng.integers(1, 16)),
+            lattice_dims(active, False),
+            rng.choice([0.01, 0.03]) * arm.span,
+            arm.lower,
+            arm.upper,
+            1024,
+            rng,
+        )
+        if not len(joined):
+            continue
+        rows = np.sort(rng.choice(len(joined), len(joined) // 3 + 1, replace=False))
+        for time in (100.0, float(rng.uniform(1.0, 300.0)), None):
+            level = TravelCost(active, start, expense, time)
+            for batch in (joined, joined[len(joined) // 4 :]):
+                plain = batch.copy()
+                assert _bits(level.evaluate(batch)) == _bits(level.evaluate(plain))
+                some = rows[rows < len(batch)]
+                assert _bits(level.evaluate_rows(batch, some)) == _bits(
+                    level.evaluate_rows(plain, some)
+                )

@@ -61,6 +61,28 @@ def travel_cost(
     return np.asarray(joint_costs(alpha, k, t).sum(axis=-1))
 
 
+#: Rows shorter than this NumPy sums one entry after another (:func:`row_sums`).
+SEQUENTIAL_ROW = 8
+
+
+def row_sums(columns: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The sums of ``columns.T``'s rows, shape (n,), for columns of shape (m, n) with
+    ``m < SEQUENTIAL_ROW``: bit for bit ``np.ascontiguousarray(columns.T).sum(axis=-1)``.
+
+    NumPy adds a row of fewer than 8 entries one entry after another from the first (longer
+    rows pairwise, in an order that depends on where the array lies in memory); so do these
+    sums, column by column, without the transposition or the reduction's per-row cost.
+    """
+    if len(columns) >= SEQUENTIAL_ROW:
+        raise ValueError(f"row_sums: rows of {len(columns)} entries; at most 7")
+    if not len(columns):
+        return np.zeros(columns.shape[1])
+    total = columns[0].copy()
+    for col in columns[1:]:
+        total += col
+    return total
+
+
 def displacement_deg(posture: ArrayLike, start: ArrayLike) -> NDArray[np.float64]:
     """Absolute displacement of each joint from ``start`` [deg], shape (..., n)."""
     return np.asarray(np.degrees(np.abs(np.asarray(posture) - np.asarray(start))))

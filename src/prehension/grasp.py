@@ -18,7 +18,13 @@ from numpy.typing import NDArray
 from prehension import lattice
 from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
-from prehension.costs import displacement_deg, travel_cost
+from prehension.costs import (
+    SEQUENTIAL_ROW,
+    displacement_deg,
+    joint_costs,
+    row_sums,
+    travel_cost,
+)
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm, varying_joints
 from prehension.movement import main_fraction, via_offset
 
@@ -319,13 +325,38 @@ class TravelCost(Cost):
     screens = True
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        costs = self._from_table(postures)
+        if costs is not None:
+            return costs
         alpha = displacement_deg(postures[:, self.joints], self.start)
         return travel_cost(alpha, self.k, self.time)
 
     def evaluate_rows(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
     ) -> NDArray[np.float64]:
+        costs = self._from_table(postures, rows)
+        if costs is not None:
+            return costs
         return self.evaluate(postures[rows])  # each row's value is its own
+
+    def _from_table(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64] | None:
+        """With an instructed time each joint's cost is a function of its angle alone: for
+        a batch of shells, computed once per angle (:func:`prehension.lattice.per_angle`)
+        and summed over the joints as :func:`~prehension.costs.travel_cost` sums them
+        (:func:`~prehension.costs.row_sums`);
+        ``None`` for any other batch, without an instructed time or for 8 joints or more."""
+        if self.time is None or len(self.joints) >= SEQUENTIAL_ROW:
+            return None
+        time = self.time
+
+        def joint_cost(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+            alpha = displacement_deg(angles, self.start)
+            return joint_costs(alpha, self.k, np.full(len(angles), time))
+
+        costs = lattice.per_angle(postures, self.joints, joint_cost, rows)
+        return None if costs is None else row_sums(costs)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()

@@ -16,7 +16,7 @@ judged), and so are its row slices (views of it); each thread keeps its own regi
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,4 +110,43 @@ def turns(
             out[k] = table[j, at]
         else:
             np.take(table[j], at[rows], out=out[k])
+    return out
+
+
+def per_angle(
+    postures: NDArray[np.float64],
+    joints: NDArray[np.int64],
+    values_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    rows: NDArray[np.int64] | None = None,
+) -> NDArray[np.float64] | None:
+    """An elementwise function of some joints' angles for the registered batch (or rows of
+    it), computed once per angle of the table and gathered.
+
+    Args:
+        postures: the batch (or a row slice of it).
+        joints: the joints, shape (m,).
+        values_of: maps angles of shape (a, m), column c those of joint ``joints[c]``, to
+            values of the same shape, each entry from its own angle alone (the same number
+            as in any other batch).
+        rows: only these rows of ``postures`` (default all).
+
+    Returns:
+        ``values_of(postures[rows][:, joints]).T``, shape (m, n), joint by joint; ``None``
+        for a batch that is not the registered one.
+    """
+    span = _rows(postures)
+    if span is None:
+        return None
+    last = _LAST
+    chosen = np.asarray(joints).tolist()
+    table = np.ascontiguousarray(values_of(np.ascontiguousarray(last.angles[chosen].T)))
+    n = span.stop - span.start if rows is None else len(rows)
+    out = np.empty((len(chosen), n))
+    for c, j in enumerate(chosen):
+        at = last.index[j]
+        if isinstance(at, int):
+            out[c] = table[at, c]
+        else:
+            at = at[span] if rows is None else at[span][rows]
+            np.take(table[:, c], at, out=out[c])
     return out
