@@ -17,7 +17,7 @@ import pytest
 
 from prehension import lattice
 from prehension.collision import CollisionChecker, _prepare
-from prehension.constraints import Constraint, Hierarchy
+from prehension.constraints import Constraint, Hierarchy, lex_order
 from prehension.costs import row_sums
 from prehension.grasp import (
     ApertureMatch,
@@ -635,3 +635,25 @@ def test_travel_costs_of_drawn_shells_are_those_of_their_rows(fig11) -> None:
                 assert _bits(level.evaluate_rows(batch, some)) == _bits(
                     level.evaluate_rows(plain, some)
                 )
+
+
+def test_the_lazy_order_is_the_lexicographic_sort() -> None:
+    """:func:`lex_order`, split by each column's least and sorted as asked: NumPy's stable
+    lexicographic order, whole, for keys with many ties, few candidates and many."""
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        n = int(rng.choice([1, 2, 5, 64, 65, 300, 5000]))
+        cols = []
+        for _ in range(int(rng.integers(1, 5))):
+            kind = int(rng.integers(0, 3))
+            if kind == 0:
+                col = np.zeros(n)  # an optimistic lazy level: every candidate ties
+            elif kind == 1:
+                col = rng.integers(0, 3, n).astype(np.float64)  # a few values
+            else:
+                col = rng.random(n)
+            cols.append(col)
+        want = np.lexsort(cols[::-1]).tolist()
+        assert list(lex_order(cols)) == want
+        walk = lex_order(cols)  # a walk that stops early gets the same first entries
+        assert [next(walk) for _ in range(min(n, 3))] == want[:3]

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import heapq
 from abc import ABC, abstractmethod
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -360,20 +360,21 @@ class Hierarchy:
                 break
         # Worse than assumed: the full optimistic order (with its first entry's key as it
         # was), and the first entry waits with its new key.
-        order = np.lexsort(cols[::-1])
+        order = lex_order(cols)
+        next(order)  # the candidate just evaluated
         opt[r, i] = values[j, i]
         # Walk the candidates in optimistic order; a candidate whose lazy level turns out
         # worse than assumed waits in a small heap until it is the best again.
         waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
-        pos = 1  # order[0] is the candidate just evaluated
-        while pos < len(order) or waiting:
-            if pos < len(order):
-                r = int(order[pos])
+        ahead = next(order, None)
+        while ahead is not None or waiting:
+            if ahead is not None:
+                r = ahead
                 key = (*opt[r].tolist(), float(tk[r]))
                 if waiting and waiting[0][0] < key:
                     key, r = heapq.heappop(waiting)
                 else:
-                    pos += 1
+                    ahead = next(order, None)
             else:
                 key, r = heapq.heappop(waiting)
             if bound is not None and key >= bound:
@@ -418,6 +419,37 @@ class Hierarchy:
             if not (c.expensive or c.kind == "requirement") or bound[i] != 0.0:
                 break
         return alive
+
+
+#: Candidates that :func:`lex_order` sorts at once rather than split by a column's least.
+_SORT_AT_ONCE = 64
+
+
+def lex_order(cols: Sequence[NDArray[np.float64]]) -> Iterator[int]:
+    """The indices in ``np.lexsort(cols[::-1])`` order (columns ``cols``, most significant
+    first; on equal keys the smaller index first), produced as they are asked for.
+
+    A walk that stops after a few candidates needs no order of the rest: the candidates
+    that share the least value of the columns, one column after another, come first
+    (sorted), and each set of the others is sorted only when the walk reaches it.
+    """
+    idx = np.arange(len(cols[0]))
+    later: list[NDArray[np.int64]] = []
+    for col in cols:
+        if len(idx) <= _SORT_AT_ONCE:
+            break
+        sub = col[idx]
+        least = sub == sub.min()
+        if least.all():
+            continue
+        if not least.any():  # not a number: NumPy's sort decides
+            break
+        later.append(idx[~least])  # these share the columns before ``col`` with ``idx``
+        idx = idx[least]
+    for part in [idx, *reversed(later)]:
+        if len(part) > 1:
+            part = part[np.lexsort([c[part] for c in reversed(cols)])]
+        yield from part.tolist()
 
 
 def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:
