@@ -570,7 +570,7 @@ def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
             continue
         ends = np.cumsum(sizes).tolist()
         parts = [joined[e - m : e] for m, e in zip(sizes, ends) if m]
-        for batch in [joined, *parts, joined[3:40], joined[len(joined) // 2 :]]:
+        for batch in [joined, *parts, joined[3:40], joined[len(joined) // 2 :], joined[-1:]]:
             plain = batch.copy()  # the same numbers, not the registered batch
             assert lattice.columns(plain) is None and lattice.turns(plain, np.ones(9, bool)) is None
             assert lattice.columns(batch) is not None

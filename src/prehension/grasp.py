@@ -124,18 +124,14 @@ def _pads_context(level: Any, postures: NDArray[np.float64]) -> Hashable:
     the pads: the joints that vary in the batch (:meth:`~prehension.model.Arm.pads`,
     :func:`_rows_pads`), those of :func:`~prehension.model.varying_joints`.  (One function
     for every such level, so that a hierarchy asks once per batch.)"""
-    cols = lattice.columns(postures)
-    if cols is None:
-        flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
-        if not len(flat):
-            return (False,) * 9
-        # (Column by column: the same answer, faster than a reduction across the rows.)
-        cols = (flat != flat[0]).T.copy()
-    elif not cols.shape[1]:
+    known = lattice.varying(postures)
+    if known is not None:
+        return tuple(known.tolist())
+    flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
+    if not len(flat):
         return (False,) * 9
-    else:
-        cols = cols != cols[:, :1]
-    return tuple(cols.any(axis=1).tolist())
+    # (Column by column: the same answer, faster than a reduction across the rows.)
+    return tuple((flat != flat[0]).T.copy().any(axis=1).tolist())
 
 
 def _rows_pads(

@@ -6,8 +6,8 @@ joint's angles (:func:`prehension.search.draw_shells`).  Registering that table 
 batch lets a per-angle function of the postures be computed once per angle and gathered,
 the same numbers as computing it for every posture (the forward kinematics' complex
 exponentials, :meth:`prehension.model.Arm.pads`), and questions about the batch's columns
-(which joints vary, :func:`prehension.model.varying_joints`) be answered from the joints'
-columns, contiguous, rather than across the rows.
+(which joints vary in it or in a shell of it, :func:`prehension.model.varying_joints`) be
+answered from the joints' columns, contiguous, rather than across the rows.
 
 The batch is recognised by identity (the array object drawn, not changed while it is
 judged), and so are its row slices (views of it); each thread keeps its own registration.
@@ -31,6 +31,7 @@ class _Registered(threading.local):
         self.angles = np.zeros((9, 0))
         self.index: Sequence[NDArray[np.int64] | int] = ()
         self.turns: NDArray[np.complex128] | None = None
+        self.changes: NDArray[np.int64] | None = None
         self.address = 0
 
 
@@ -55,7 +56,7 @@ def register(
     """
     last = _LAST
     last.postures, last.columns, last.angles, last.index = postures, columns, angles, index
-    last.turns = None
+    last.turns = last.changes = None
     last.address = int(postures.__array_interface__["data"][0])
 
 
@@ -87,6 +88,24 @@ def columns(postures: NDArray[np.float64]) -> NDArray[np.float64] | None:
     ``None`` for any other batch."""
     rows = _rows(postures)
     return None if rows is None else _LAST.columns[:, rows]
+
+
+def varying(postures: NDArray[np.float64]) -> NDArray[np.bool_] | None:
+    """Which joints' angles differ within the registered batch (or rows of it), shape
+    (9,): ``(postures != postures[0]).any(axis=0)``, from the count of changes between
+    consecutive rows of each column, counted once per batch (its angles are numbers, each
+    equal to itself); ``None`` for any other batch."""
+    rows = _rows(postures)
+    if rows is None:
+        return None
+    last = _LAST
+    if rows.stop - rows.start < 2:
+        return np.zeros(len(last.columns), dtype=bool)
+    if last.changes is None:
+        step = last.columns[:, 1:] != last.columns[:, :-1]
+        last.changes = np.zeros(last.columns.shape, dtype=np.int64)
+        np.cumsum(step, axis=1, out=last.changes[:, 1:])
+    return np.asarray(last.changes[:, rows.stop - 1] != last.changes[:, rows.start])
 
 
 def turns(

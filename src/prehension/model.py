@@ -140,9 +140,9 @@ class PlanarPoints:
 
 def varying_joints(postures: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Which joints' angles differ within a batch of postures (n, 9) (:meth:`Arm.pads`)."""
-    cols = lattice.columns(postures)
-    if cols is not None and cols.shape[1]:  # the same test along each joint's column
-        return np.asarray((cols != cols[:, :1]).any(axis=1))
+    known = lattice.varying(postures)
+    if known is not None:
+        return known
     flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
     return np.asarray((flat != flat[0]).any(axis=0)) if len(flat) else np.zeros(9, dtype=bool)
 
