@@ -642,7 +642,7 @@ def test_the_lazy_order_is_the_lexicographic_sort() -> None:
     lexicographic order, whole, for keys with many ties, few candidates and many."""
     rng = np.random.default_rng(6)
     for _ in range(200):
-        n = int(rng.choice([1, 2, 5, 64, 65, 300, 5000]))
+        n = int(rng.choice([1, 2, 5, 64, 65, 300, 513, 5000]))
         cols = []
         for _ in range(int(rng.integers(1, 5))):
             kind = int(rng.integers(0, 3))
@@ -656,4 +656,4 @@ def test_the_lazy_order_is_the_lexicographic_sort() -> None:
         want = np.lexsort(cols[::-1]).tolist()
         assert list(lex_order(cols)) == want
         walk = lex_order(cols)  # a walk that stops early gets the same first entries
-        assert [next(walk) for _ in range(min(n, 3))] == want[:3]
+        assert [next(walk) for _ in range(min(n, 70))] == want[:70]

@@ -421,35 +421,45 @@ class Hierarchy:
         return alive
 
 
-#: Candidates that :func:`lex_order` sorts at once rather than split by a column's least.
-_SORT_AT_ONCE = 64
+#: Candidates that :func:`lex_order` sorts at once, and how many it sets apart to sort
+#: first from more.
+_SORT_AT_ONCE, _SORT_FIRST = 512, 64
 
 
-def lex_order(cols: Sequence[NDArray[np.float64]]) -> Iterator[int]:
+def lex_order(
+    cols: Sequence[NDArray[np.float64]], idx: NDArray[np.int64] | None = None
+) -> Iterator[int]:
     """The indices in ``np.lexsort(cols[::-1])`` order (columns ``cols``, most significant
     first; on equal keys the smaller index first), produced as they are asked for.
 
-    A walk that stops after a few candidates needs no order of the rest: the candidates
-    that share the least value of the columns, one column after another, come first
-    (sorted), and each set of the others is sorted only when the walk reaches it.
+    A walk that stops after a few candidates needs no order of the rest: at the first
+    column that tells them apart, the candidates up to its 64th least value come first
+    (sorted), and the others are ordered only when the walk reaches them (the same way).
+
+    Args:
+        cols: the key columns, each of shape (n,).
+        idx: order only these candidates, ascending (default all), which tie on every
+            column before the first that differs among them.
     """
-    idx = np.arange(len(cols[0]))
-    later: list[NDArray[np.int64]] = []
-    for col in cols:
-        if len(idx) <= _SORT_AT_ONCE:
-            break
-        sub = col[idx]
-        least = sub == sub.min()
-        if least.all():
-            continue
-        if not least.any():  # not a number: NumPy's sort decides
-            break
-        later.append(idx[~least])  # these share the columns before ``col`` with ``idx``
-        idx = idx[least]
-    for part in [idx, *reversed(later)]:
-        if len(part) > 1:
-            part = part[np.lexsort([c[part] for c in reversed(cols)])]
-        yield from part.tolist()
+    if idx is None:
+        idx = np.arange(len(cols[0]))
+    if len(idx) > _SORT_AT_ONCE:
+        for col in cols:
+            sub = col[idx]
+            kth = np.partition(sub, _SORT_FIRST - 1)[_SORT_FIRST - 1]
+            head = sub <= kth
+            if head.all():  # most tie at the 64th least: the least value first
+                head = sub == sub.min()
+                if head.all():
+                    continue  # the column ties them all
+            if not head.any():  # not a number: NumPy's sort decides
+                break
+            yield from lex_order(cols, idx[head])
+            yield from lex_order(cols, idx[~head])
+            return
+    if len(idx) > 1:
+        idx = idx[np.lexsort([c[idx] for c in reversed(cols)])]
+    yield from idx.tolist()
 
 
 def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:
