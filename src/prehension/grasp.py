@@ -109,12 +109,14 @@ def _batch_pads(
             and memo.postures is not None
             and memo.pads is not None
             and memo.postures.shape == postures.shape
-            and np.array_equal(memo.postures, postures)
+            and (memo.postures is postures or np.array_equal(memo.postures, postures))
         ):
             pads = memo.pads
         else:
             pads = arm.pads(postures)
-            memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+            # (A batch of shells is not changed once drawn: kept as it is, not copied.)
+            kept = postures if lattice.holds(postures) else np.array(postures, copy=True)
+            memo.arm, memo.postures, memo.pads = arm, kept, pads
     _MEMOS.rows.known_all(arm, postures, pads)
     return pads
 

@@ -83,6 +83,11 @@ def _rows(postures: NDArray[np.float64]) -> slice | None:
     return slice(start, start + len(postures))
 
 
+def holds(postures: NDArray[np.float64]) -> bool:
+    """Whether ``postures`` is the registered batch or a row slice of it."""
+    return _rows(postures) is not None
+
+
 def columns(postures: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """``postures.T`` as rows of the registered batch's contiguous columns, shape (9, n);
     ``None`` for any other batch."""
