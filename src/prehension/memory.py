@@ -33,10 +33,12 @@ class PostureMemory:
         self._array: NDArray[np.float64] | None = None
         rows = postures if isinstance(postures, np.ndarray) else list(postures)
         if len(rows):
-            for p in v.matrix("postures", rows, len(JOINT_NAMES))[-self.capacity :]:
-                row = p.copy()
-                row.setflags(write=False)
-                self._store.append(row)
+            # One read-only copy of the kept rows: the store holds its rows (read-only views)
+            # and it is the stacked array until the next add.
+            block = np.array(v.matrix("postures", rows, len(JOINT_NAMES))[-self.capacity :])
+            block.setflags(write=False)
+            self._store.extend(block)
+            self._array = block
 
     @classmethod
     def seeded(
