@@ -3,8 +3,10 @@
 A selection asks a cheap level only about the candidates still in the running and screens by
 travel cost first; a shell is gathered from each joint's angles; the pads of a few rows are
 computed alone; the collision checker's model copies are made once per scene; a diffusion
-draws all its shells first and judges them in one selection (the via's along the cost).
-Each must change nothing, bit for bit.
+draws all its shells first and judges them in one selection (the via's along the cost); a
+batch of shells answers from the table of angles it was gathered from (pads, varying joints,
+travel costs); the optimistic walk sorts only what it reaches.  Each must change nothing, bit
+for bit.
 """
 
 from __future__ import annotations
