@@ -3,8 +3,10 @@
 A selection asks a cheap level only about the candidates still in the running and screens by
 travel cost first; a shell is gathered from each joint's angles; the pads of a few rows are
 computed alone; the collision checker's model copies are made once per scene; a diffusion
-draws all its shells first and judges them in one selection (the via's along the cost).
-Each must change nothing, bit for bit.
+draws all its shells first and judges them in one selection (the via's along the cost); a
+batch of shells answers from the table of angles it was gathered from (pads, varying joints,
+travel costs); the optimistic walk sorts only what it reaches.  Each must change nothing, bit
+for bit.
 """
 
 from __future__ import annotations
@@ -15,8 +17,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from prehension import lattice
 from prehension.collision import CollisionChecker, _prepare
-from prehension.constraints import Constraint, Hierarchy
+from prehension.constraints import Constraint, Hierarchy, lex_order
+from prehension.costs import row_sums
 from prehension.grasp import (
     ApertureMatch,
     BodyClear,
@@ -547,3 +551,111 @@ def test_the_walk_along_the_cost_chooses_as_the_selection(fig11) -> None:
             assert got is not None and (got.index, got.key) == (want.index, want.key)
             assert _bits(got.values) == _bits(want.values)
     assert decided > 10 and undecided > 0
+
+
+def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
+    """The table a batch of shells was gathered from (:mod:`prehension.lattice`): the pads,
+    the joints that vary and the levels' batch contexts of the batch and of its row slices
+    are those of an unregistered copy, bit for bit; other arrays are not mistaken for it."""
+    arm = fig11[0].arm
+    rng = np.random.default_rng(21)
+    level = HandClear(CollisionChecker(fig11[0]), arm)
+    for t in range(40):
+        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+        groups = lattice_dims(active, bool(t % 2))
+        centre = rng.uniform(arm.lower, arm.upper)
+        step = rng.choice([0.01, 0.03]) * arm.span
+        joined, sizes, _ = draw_shells(
+            centre, int(rng.integers(1, 16)), groups, step, arm.lower, arm.upper, 1024, rng
+        )
+        if not len(joined):
+            continue
+        ends = np.cumsum(sizes).tolist()
+        parts = [joined[e - m : e] for m, e in zip(sizes, ends) if m]
+        for batch in [joined, *parts, joined[3:40], joined[len(joined) // 2 :], joined[-1:]]:
+            plain = batch.copy()  # the same numbers, not the registered batch
+            assert lattice.columns(plain) is None and lattice.turns(plain, np.ones(9, bool)) is None
+            assert lattice.columns(batch) is not None
+            assert _bits(lattice.columns(batch)) == _bits(plain.T)
+            want_varying = (plain != plain[0]).any(axis=0)
+            assert np.array_equal(varying_joints(batch), want_varying)
+            assert level.batch_context(batch) == tuple(want_varying.tolist())
+            assert _bits(lattice.turns(batch, want_varying)) == _bits(
+                np.exp(1j * plain[:, want_varying]).T
+            )
+            for got, want in zip(arm.pads(batch), arm.pads(plain)):
+                assert _bits(got) == _bits(want)
+        # Not the batch: a copy of its rows, its columns, a strided view, a 1-D row.
+        for other in (joined[[0, 1]], joined[:, :5], joined[::2], joined[0]):
+            assert lattice.columns(other) is None
+
+
+def test_row_sums_add_as_numpy_sums_a_row() -> None:
+    """:func:`row_sums` over columns: NumPy's sum of each row, bit for bit, for every row
+    length it takes (fewer than 8 entries), wherever the rows lie in memory; longer rows
+    are refused."""
+    rng = np.random.default_rng(4)
+    for m in range(8):
+        for shift in range(4):  # rows at several offsets from an allocation's start
+            block = np.exp(rng.normal(0.0, 8.0, 20_000 * m + shift))
+            block *= rng.choice([-1.0, 1.0], block.shape)
+            rows = block[shift:].reshape(20_000, m)
+            assert _bits(row_sums(np.ascontiguousarray(rows.T))) == _bits(rows.sum(axis=-1))
+    with pytest.raises(ValueError, match="row_sums"):
+        row_sums(np.zeros((8, 3)))
+
+
+def test_travel_costs_of_drawn_shells_are_those_of_their_rows(fig11) -> None:
+    """A travel cost level over a batch of shells, valued once per angle of the table and
+    gathered, and over rows of it: the values of an unregistered copy, bit for bit (with an
+    instructed time; without one every posture's own common time)."""
+    arm, start = fig11[0].arm, fig11[0].start
+    rng = np.random.default_rng(5)
+    expense = np.asarray(PlannerParams().expense)
+    for t in range(24):
+        active = (FINGER_JOINTS, ARM_JOINTS, range(9))[t % 3]
+        centre = rng.uniform(arm.lower, arm.upper)
+        joined, _, _ = draw_shells(
+            centre,
+            int(rng.integers(1, 16)),
+            lattice_dims(active, False),
+            rng.choice([0.01, 0.03]) * arm.span,
+            arm.lower,
+            arm.upper,
+            1024,
+            rng,
+        )
+        if not len(joined):
+            continue
+        rows = np.sort(rng.choice(len(joined), len(joined) // 3 + 1, replace=False))
+        for time in (100.0, float(rng.uniform(1.0, 300.0)), None):
+            level = TravelCost(active, start, expense, time)
+            for batch in (joined, joined[len(joined) // 4 :]):
+                plain = batch.copy()
+                assert _bits(level.evaluate(batch)) == _bits(level.evaluate(plain))
+                some = rows[rows < len(batch)]
+                assert _bits(level.evaluate_rows(batch, some)) == _bits(
+                    level.evaluate_rows(plain, some)
+                )
+
+
+def test_the_lazy_order_is_the_lexicographic_sort() -> None:
+    """:func:`lex_order`, split by each column's least and sorted as asked: NumPy's stable
+    lexicographic order, whole, for keys with many ties, few candidates and many."""
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        n = int(rng.choice([1, 2, 5, 64, 65, 300, 513, 5000]))
+        cols = []
+        for _ in range(int(rng.integers(1, 5))):
+            kind = int(rng.integers(0, 3))
+            if kind == 0:
+                col = np.zeros(n)  # an optimistic lazy level: every candidate ties
+            elif kind == 1:
+                col = rng.integers(0, 3, n).astype(np.float64)  # a few values
+            else:
+                col = rng.random(n)
+            cols.append(col)
+        want = np.lexsort(cols[::-1]).tolist()
+        assert list(lex_order(cols)) == want
+        walk = lex_order(cols)  # a walk that stops early gets the same first entries
+        assert [next(walk) for _ in range(min(n, 70))] == want[:70]

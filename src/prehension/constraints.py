@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import heapq
 from abc import ABC, abstractmethod
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -360,20 +360,21 @@ class Hierarchy:
                 break
         # Worse than assumed: the full optimistic order (with its first entry's key as it
         # was), and the first entry waits with its new key.
-        order = np.lexsort(cols[::-1])
+        order = lex_order(cols)
+        next(order)  # the candidate just evaluated
         opt[r, i] = values[j, i]
         # Walk the candidates in optimistic order; a candidate whose lazy level turns out
         # worse than assumed waits in a small heap until it is the best again.
         waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
-        pos = 1  # order[0] is the candidate just evaluated
-        while pos < len(order) or waiting:
-            if pos < len(order):
-                r = int(order[pos])
+        ahead = next(order, None)
+        while ahead is not None or waiting:
+            if ahead is not None:
+                r = ahead
                 key = (*opt[r].tolist(), float(tk[r]))
                 if waiting and waiting[0][0] < key:
                     key, r = heapq.heappop(waiting)
                 else:
-                    pos += 1
+                    ahead = next(order, None)
             else:
                 key, r = heapq.heappop(waiting)
             if bound is not None and key >= bound:
@@ -418,6 +419,47 @@ class Hierarchy:
             if not (c.expensive or c.kind == "requirement") or bound[i] != 0.0:
                 break
         return alive
+
+
+#: Candidates that :func:`lex_order` sorts at once, and how many it sets apart to sort
+#: first from more.
+_SORT_AT_ONCE, _SORT_FIRST = 512, 64
+
+
+def lex_order(
+    cols: Sequence[NDArray[np.float64]], idx: NDArray[np.int64] | None = None
+) -> Iterator[int]:
+    """The indices in ``np.lexsort(cols[::-1])`` order (columns ``cols``, most significant
+    first; on equal keys the smaller index first), produced as they are asked for.
+
+    A walk that stops after a few candidates needs no order of the rest: at the first
+    column that tells them apart, the candidates up to its 64th least value come first
+    (sorted), and the others are ordered only when the walk reaches them (the same way).
+
+    Args:
+        cols: the key columns, each of shape (n,).
+        idx: order only these candidates, ascending (default all), which tie on every
+            column before the first that differs among them.
+    """
+    if idx is None:
+        idx = np.arange(len(cols[0]))
+    if len(idx) > _SORT_AT_ONCE:
+        for col in cols:
+            sub = col[idx]
+            kth = np.partition(sub, _SORT_FIRST - 1)[_SORT_FIRST - 1]
+            head = sub <= kth
+            if head.all():  # most tie at the 64th least: the least value first
+                head = sub == sub.min()
+                if head.all():
+                    continue  # the column ties them all
+            if not head.any():  # not a number: NumPy's sort decides
+                break
+            yield from lex_order(cols, idx[head])
+            yield from lex_order(cols, idx[~head])
+            return
+    if len(idx) > 1:
+        idx = idx[np.lexsort([c[idx] for c in reversed(cols)])]
+    yield from idx.tolist()
 
 
 def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:

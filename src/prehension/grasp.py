@@ -15,9 +15,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension import lattice
 from prehension.collision import CollisionChecker
 from prehension.constraints import Constraint, Cost, Requirement
-from prehension.costs import displacement_deg, travel_cost
+from prehension.costs import (
+    SEQUENTIAL_ROW,
+    displacement_deg,
+    joint_costs,
+    row_sums,
+    travel_cost,
+)
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm, varying_joints
 from prehension.movement import main_fraction, via_offset
 
@@ -102,12 +109,14 @@ def _batch_pads(
             and memo.postures is not None
             and memo.pads is not None
             and memo.postures.shape == postures.shape
-            and np.array_equal(memo.postures, postures)
+            and (memo.postures is postures or np.array_equal(memo.postures, postures))
         ):
             pads = memo.pads
         else:
             pads = arm.pads(postures)
-            memo.arm, memo.postures, memo.pads = arm, np.array(postures, copy=True), pads
+            # (A batch of shells is not changed once drawn: kept as it is, not copied.)
+            kept = postures if lattice.holds(postures) else np.array(postures, copy=True)
+            memo.arm, memo.postures, memo.pads = arm, kept, pads
     _MEMOS.rows.known_all(arm, postures, pads)
     return pads
 
@@ -117,12 +126,14 @@ def _pads_context(level: Any, postures: NDArray[np.float64]) -> Hashable:
     the pads: the joints that vary in the batch (:meth:`~prehension.model.Arm.pads`,
     :func:`_rows_pads`), those of :func:`~prehension.model.varying_joints`.  (One function
     for every such level, so that a hierarchy asks once per batch.)"""
+    known = lattice.varying(postures)
+    if known is not None:
+        return tuple(known.tolist())
     flat = np.asarray(postures, dtype=np.float64).reshape(-1, 9)
     if not len(flat):
         return (False,) * 9
     # (Column by column: the same answer, faster than a reduction across the rows.)
-    varying = (flat != flat[0]).T.copy().any(axis=1)
-    return tuple(bool(v) for v in varying)
+    return tuple((flat != flat[0]).T.copy().any(axis=1).tolist())
 
 
 def _rows_pads(
@@ -312,13 +323,38 @@ class TravelCost(Cost):
     screens = True
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        costs = self._from_table(postures)
+        if costs is not None:
+            return costs
         alpha = displacement_deg(postures[:, self.joints], self.start)
         return travel_cost(alpha, self.k, self.time)
 
     def evaluate_rows(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64]
     ) -> NDArray[np.float64]:
+        costs = self._from_table(postures, rows)
+        if costs is not None:
+            return costs
         return self.evaluate(postures[rows])  # each row's value is its own
+
+    def _from_table(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64] | None:
+        """With an instructed time each joint's cost is a function of its angle alone: for
+        a batch of shells, computed once per angle (:func:`prehension.lattice.per_angle`)
+        and summed over the joints as :func:`~prehension.costs.travel_cost` sums them
+        (:func:`~prehension.costs.row_sums`);
+        ``None`` for any other batch, without an instructed time or for 8 joints or more."""
+        if self.time is None or len(self.joints) >= SEQUENTIAL_ROW:
+            return None
+        time = self.time
+
+        def joint_cost(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+            alpha = displacement_deg(angles, self.start)
+            return joint_costs(alpha, self.k, np.full(len(angles), time))
+
+        costs = lattice.per_angle(postures, self.joints, joint_cost, rows)
+        return None if costs is None else row_sums(costs)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()

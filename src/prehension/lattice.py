@@ -1,0 +1,176 @@
+"""A batch of lattice postures and the table of joint angles it was gathered from.
+
+A diffusion's shells hold thousands of postures, but each joint takes only a few angles in
+them (``2 d + 1`` for shells up to ``d``): the postures are gathered from a table of each
+joint's angles (:func:`prehension.search.draw_shells`).  Registering that table beside the
+batch lets a per-angle function of the postures be computed once per angle and gathered,
+the same numbers as computing it for every posture (the forward kinematics' complex
+exponentials, :meth:`prehension.model.Arm.pads`), and questions about the batch's columns
+(which joints vary in it or in a shell of it, :func:`prehension.model.varying_joints`) be
+answered from the joints' columns, contiguous, rather than across the rows.
+
+The batch is recognised by identity (the array object drawn, not changed while it is
+judged), and so are its row slices (views of it); each thread keeps its own registration.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class _Registered(threading.local):
+    """Each thread's last registered batch."""
+
+    def __init__(self) -> None:
+        self.postures: NDArray[np.float64] | None = None
+        self.columns = np.zeros((9, 0))
+        self.angles = np.zeros((9, 0))
+        self.index: Sequence[NDArray[np.int64] | int] = ()
+        self.turns: NDArray[np.complex128] | None = None
+        self.changes: NDArray[np.int64] | None = None
+        self.address = 0
+
+
+_LAST = _Registered()
+
+
+def register(
+    postures: NDArray[np.float64],
+    columns: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    index: Sequence[NDArray[np.int64] | int],
+) -> None:
+    """Record that ``postures[i, j]`` is ``columns[j, i]`` and ``angles[j, index[j][i]]``
+    (``angles[j, index[j]]`` for a joint whose entry is one number).
+
+    Args:
+        postures: the batch, shape (n, 9), C-contiguous, as it will be judged (this very
+            object; neither it nor the other arrays may change afterwards).
+        columns: the batch transposed, shape (9, n), C-contiguous.
+        angles: each joint's angles [rad], shape (9, a).
+        index: each joint's entries of ``angles``, shape (n,) each, or one entry for all.
+    """
+    last = _LAST
+    last.postures, last.columns, last.angles, last.index = postures, columns, angles, index
+    last.turns = last.changes = None
+    last.address = int(postures.__array_interface__["data"][0])
+
+
+def _rows(postures: NDArray[np.float64]) -> slice | None:
+    """The rows of the registered batch that ``postures`` is (itself or a row slice of it)."""
+    whole = _LAST.postures
+    if whole is None:
+        return None
+    if postures is whole:
+        return slice(0, len(postures))
+    if (
+        not isinstance(postures, np.ndarray)
+        or postures.ndim != 2
+        or postures.strides != whole.strides
+        or postures.shape[1] != whole.shape[1]
+        or postures.base is not whole
+    ):
+        return None
+    start, rest = divmod(
+        int(postures.__array_interface__["data"][0]) - _LAST.address, postures.strides[0]
+    )
+    if rest or start < 0 or start + postures.shape[0] > len(_LAST.columns[0]):
+        return None
+    return slice(start, start + len(postures))
+
+
+def holds(postures: NDArray[np.float64]) -> bool:
+    """Whether ``postures`` is the registered batch or a row slice of it."""
+    return _rows(postures) is not None
+
+
+def columns(postures: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """``postures.T`` as rows of the registered batch's contiguous columns, shape (9, n);
+    ``None`` for any other batch."""
+    rows = _rows(postures)
+    return None if rows is None else _LAST.columns[:, rows]
+
+
+def varying(postures: NDArray[np.float64]) -> NDArray[np.bool_] | None:
+    """Which joints' angles differ within the registered batch (or rows of it), shape
+    (9,): ``(postures != postures[0]).any(axis=0)``, from the count of changes between
+    consecutive rows of each column, counted once per batch (its angles are numbers, each
+    equal to itself); ``None`` for any other batch."""
+    rows = _rows(postures)
+    if rows is None:
+        return None
+    last = _LAST
+    if rows.stop - rows.start < 2:
+        return np.zeros(len(last.columns), dtype=bool)
+    if last.changes is None:
+        step = last.columns[:, 1:] != last.columns[:, :-1]
+        last.changes = np.zeros(last.columns.shape, dtype=np.int64)
+        np.cumsum(step, axis=1, out=last.changes[:, 1:])
+    return np.asarray(last.changes[:, rows.stop - 1] != last.changes[:, rows.start])
+
+
+def turns(
+    postures: NDArray[np.float64], joints: NDArray[np.bool_]
+) -> NDArray[np.complex128] | None:
+    """``np.exp(1j * postures[:, joints]).T`` of the registered batch (or rows of it), shape
+    (joints, n), computed once per angle of the table and gathered (the same complex
+    exponential of the same angle, bit for bit); ``None`` for any other batch."""
+    rows = _rows(postures)
+    if rows is None:
+        return None
+    last = _LAST
+    if last.turns is None:
+        last.turns = np.exp(1j * last.angles)
+    table = last.turns
+    chosen = np.flatnonzero(joints)
+    out = np.empty((len(chosen), rows.stop - rows.start), dtype=np.complex128)
+    for k, j in enumerate(chosen.tolist()):
+        at = last.index[j]
+        if isinstance(at, int):
+            out[k] = table[j, at]
+        else:
+            np.take(table[j], at[rows], out=out[k])
+    return out
+
+
+def per_angle(
+    postures: NDArray[np.float64],
+    joints: NDArray[np.int64],
+    values_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    rows: NDArray[np.int64] | None = None,
+) -> NDArray[np.float64] | None:
+    """An elementwise function of some joints' angles for the registered batch (or rows of
+    it), computed once per angle of the table and gathered.
+
+    Args:
+        postures: the batch (or a row slice of it).
+        joints: the joints, shape (m,).
+        values_of: maps angles of shape (a, m), column c those of joint ``joints[c]``, to
+            values of the same shape, each entry from its own angle alone (the same number
+            as in any other batch).
+        rows: only these rows of ``postures`` (default all).
+
+    Returns:
+        ``values_of(postures[rows][:, joints]).T``, shape (m, n), joint by joint; ``None``
+        for a batch that is not the registered one.
+    """
+    span = _rows(postures)
+    if span is None:
+        return None
+    last = _LAST
+    chosen = np.asarray(joints).tolist()
+    table = np.ascontiguousarray(values_of(np.ascontiguousarray(last.angles[chosen].T)))
+    n = span.stop - span.start if rows is None else len(rows)
+    out = np.empty((len(chosen), n))
+    for c, j in enumerate(chosen):
+        at = last.index[j]
+        if isinstance(at, int):
+            out[c] = table[at, c]
+        else:
+            at = at[span] if rows is None else at[span][rows]
+            np.take(table[:, c], at, out=out[c])
+    return out
