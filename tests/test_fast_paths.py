@@ -574,9 +574,8 @@ def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
         parts = [joined[e - m : e] for m, e in zip(sizes, ends) if m]
         for batch in [joined, *parts, joined[3:40], joined[len(joined) // 2 :], joined[-1:]]:
             plain = batch.copy()  # the same numbers, not the registered batch
-            assert lattice.columns(plain) is None and lattice.turns(plain, np.ones(9, bool)) is None
-            assert lattice.columns(batch) is not None
-            assert _bits(lattice.columns(batch)) == _bits(plain.T)
+            assert not lattice.holds(plain) and lattice.turns(plain, np.ones(9, bool)) is None
+            assert lattice.holds(batch)
             want_varying = (plain != plain[0]).any(axis=0)
             assert np.array_equal(varying_joints(batch), want_varying)
             assert level.batch_context(batch) == tuple(want_varying.tolist())
@@ -587,7 +586,7 @@ def test_a_drawn_batch_answers_from_its_table_as_from_its_rows(fig11) -> None:
                 assert _bits(got) == _bits(want)
         # Not the batch: a copy of its rows, its columns, a strided view, a 1-D row.
         for other in (joined[[0, 1]], joined[:, :5], joined[::2], joined[0]):
-            assert lattice.columns(other) is None
+            assert not lattice.holds(other)
 
 
 def test_row_sums_add_as_numpy_sums_a_row() -> None:

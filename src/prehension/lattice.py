@@ -88,13 +88,6 @@ def holds(postures: NDArray[np.float64]) -> bool:
     return _rows(postures) is not None
 
 
-def columns(postures: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """``postures.T`` as rows of the registered batch's contiguous columns, shape (9, n);
-    ``None`` for any other batch."""
-    rows = _rows(postures)
-    return None if rows is None else _LAST.columns[:, rows]
-
-
 def varying(postures: NDArray[np.float64]) -> NDArray[np.bool_] | None:
     """Which joints' angles differ within the registered batch (or rows of it), shape
     (9,): ``(postures != postures[0]).any(axis=0)``, from the count of changes between
