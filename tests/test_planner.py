@@ -195,6 +195,8 @@ def test_params_validation() -> None:
         PlannerParams(grain=0)
     with pytest.raises(InvalidInputError, match=r"deadline.*\[0, 10\]"):
         PlannerParams(grain=0.1, deadline=15)
+    with pytest.raises(InvalidInputError, match=r"deadline.*\[0, 2\].*grain 0.5.*0.0689"):
+        PlannerParams(grain=0.5)  # the default deadline needs a finer grain
     with pytest.raises(InvalidInputError, match="shoulder"):
         PlannerParams(expense=(-1,) + (1,) * 8)
     with pytest.raises(InvalidInputError, match=r"via_grain.*\(0, 0.5\]"):
@@ -410,7 +412,13 @@ def test_planner_params_accept_or_name_the_field(overrides: dict[str, object]) -
     except InvalidInputError as exc:
         # The documented error, naming one of the fields given (an element of it, for tuples).
         base = exc.field.split("[")[0].split(" ")[0]
-        assert base in fields and base in overrides, exc
+        assert base in fields, exc
+        # The deadline's range is [0, g], g from the grain: a coarse grain alone can refuse
+        # the default deadline, and the message then names the grain too.
+        if base == "deadline" and "deadline" not in overrides:
+            assert "grain" in overrides and "grain" in str(exc), exc
+        else:
+            assert base in overrides, exc
         return
     # Accepted: every number is finite and in range, every flag a bool, the lattice bounded.
     assert 1 <= params.g <= 10_000 and 0 <= params.deadline <= params.g

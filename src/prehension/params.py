@@ -203,6 +203,13 @@ class PlannerParams:
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
         v.in_range("grain", self.grain, 1e-4, 0.5)
+        if isinstance(self.deadline, (int, np.integer)) and self.deadline > self.g >= 0:
+            raise v.InvalidInputError(
+                "deadline",
+                f"must be in [0, {self.g}] (g = round(1 / grain) for grain {self.grain}: a "
+                f"grain of at most {1.0 / (self.deadline - 0.5):.4g} allows it), "
+                f"got {self.deadline}",
+            )
         v.integer("deadline", self.deadline, 0, self.g)
         v.integer("memory", self.memory, 1, 100_000)
         if self.instructed_time is not None:
