@@ -129,19 +129,29 @@ def test_the_resting_object_sleeps_until_the_hand_touches_it(
     reach = np.flatnonzero(asleep.phase == REACH)
 
     # Awake, the object rests on the table through contacts from the first step on; asleep
-    # (once it has settled), MuJoCo skips a sleeping body's contacts with the world.
+    # (from the first step: it starts asleep where the scene puts it), MuJoCo skips a
+    # sleeping body's contacts with the world.
     def on_table(rec: Record) -> list[bool]:
         return [any("table" in (c.geom1, c.geom2) for c in rec.contacts[int(i)]) for i in reach]
 
     assert all(on_table(awake)[1:])
-    assert sum(on_table(asleep)) < len(reach) // 2
-    # Once it has settled on the table (in the first 0.1 s) it stays put until the pads
-    # come: exactly, asleep; within 0.05 mm (still settling), awake.  Either way the grasp
-    # holds.
+    first_touch = int(np.flatnonzero(asleep.pad_contact.any(axis=1))[0])
+    untouched = reach[reach < first_touch]
+    assert not any(on_table(asleep)[: len(untouched)])
+    # Until the pads come it stays exactly where the scene put it, asleep; awake, it settles
+    # into its soft contact with the table (0.15 mm) in the first 0.1 s and then stays within
+    # 0.05 mm.  Either way the grasp holds.
+    np.testing.assert_array_equal(
+        asleep.object_pos[untouched],
+        np.broadcast_to(
+            scene.data().qpos[scene.object_qpos_adr : scene.object_qpos_adr + 3],
+            (len(untouched), 3),
+        ),
+    )
     settled = reach[reach >= 25]
-    for rec, tol in ((asleep, 0.0), (awake, 5e-5)):
-        moved = np.abs(rec.object_pos[settled] - rec.object_pos[settled[0]]).max()
-        assert moved <= tol
+    moved = np.abs(awake.object_pos[settled] - awake.object_pos[settled[0]]).max()
+    assert moved <= 5e-5
+    for rec in (asleep, awake):
         assert physics_summary(rec)["ok"]
     # Once held it is carried: it is awake through the transport.
     trans = np.flatnonzero(asleep.phase == TRANSPORT)

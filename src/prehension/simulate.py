@@ -73,6 +73,11 @@ class _Replay:
         m.opt.timestep = params.timestep
         if params.sleep:
             m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+            # The object starts asleep, at rest on the table where the scene puts it: it
+            # need not be simulated settling (a sinking of its soft contacts, 0.15 mm) before
+            # the hand comes.  Only this copy's policy changes.
+            tree = m.body_treeid[scene.object_body]
+            m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
         self.m = m
         self.d = mujoco.MjData(m)
         arm = scene.arm
