@@ -63,6 +63,11 @@ class ReplayParams:
             computed nor recorded until the hand touches it (the arm is actuated and never
             sleeps; a contact with it wakes the object).  False: the object is simulated
             at rest too.
+        capsule_stand_in: let the hand touch an upright cylinder object through its capsule
+            twin (:mod:`prehension.replay_standin`): the same surface within the slab the
+            arm's capsules occupy, so the same contacts, tested analytically rather than by
+            MuJoCo's general convex solver.  Used only where it is exact at the start (the
+            object upright and spanning the arm's slab); False: the cylinder itself.
     """
 
     timestep: float = 0.002
@@ -78,6 +83,7 @@ class ReplayParams:
     transport_duration: float = 0.5
     hold_duration: float = 0.1
     sleep: bool = True
+    capsule_stand_in: bool = True
 
     def __post_init__(self) -> None:
         v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
@@ -91,6 +97,10 @@ class ReplayParams:
         )
         if not isinstance(self.sleep, bool):
             raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
+        if not isinstance(self.capsule_stand_in, bool):
+            raise InvalidInputError(
+                "capsule_stand_in", f"must be True or False, got {self.capsule_stand_in!r}"
+            )
         if self.feedforward not in FEEDFORWARDS:
             raise InvalidInputError(
                 "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"

@@ -36,6 +36,11 @@ PAD_GEOMS = ("index_3_collision", "thumb_3_collision")
 MAX_GRASP_WIDTH = 0.12
 #: Objects and obstacles collide with the arm (bit 0) and rest on the table (bit 1).
 _OBJECT_BITS = 3
+#: An upright cylinder object's inert capsule twin: the same radius, its straight part the
+#: cylinder's height.  It collides with nothing in the scene's model (the planner and every
+#: scene query ignore it); the physics replay may let the hand touch it instead of the
+#: cylinder (:mod:`prehension.replay_standin`).
+OBJECT_CAPSULE = "object_capsule"
 _WORKSPACE = (-0.6, 0.8, 0.0, 0.8)  # table top: x min, x max, y min, y max [m]
 
 
@@ -502,6 +507,15 @@ def _add_object(mj: mujoco.MjSpec, spec: SceneSpec, plane_z: float) -> Target:
             size=[t.diameter / 2, t.height / 2, 0.0],
             **common,
         )
+        body.add_geom(
+            name=OBJECT_CAPSULE,
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[t.diameter / 2, t.height / 2, 0.0],
+            contype=0,
+            conaffinity=0,
+            group=3,
+            mass=0.0,
+        )
         return Target(np.array(t.pos, dtype=np.float64), float(t.diameter), 0.0)
     # The pads' friction on the object: the arm's geoms take priority in MuJoCo's contact
     # parameters, so theirs holds.
@@ -724,6 +738,7 @@ DEFAULT_OBJECT_DIAMETER = 0.05
 
 __all__ = [
     "MAX_GRASP_WIDTH",
+    "OBJECT_CAPSULE",
     "Box",
     "Cylinder",
     "Mesh",

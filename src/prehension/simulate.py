@@ -57,6 +57,7 @@ from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
+from prehension.replay_standin import hand_stand_in
 from prehension.scene import Scene
 
 
@@ -80,6 +81,14 @@ class _Replay:
             m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
         self.m = m
         self.d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, self.d, 0)
+        self.d.qpos[scene.arm.qpos_adr] = trajectory.start
+        self.d.ctrl[:9] = trajectory.start
+        # The geom the pads touch on the object: its cylinder, or the cylinder's capsule twin.
+        self.obj = scene.object_geom
+        if params.capsule_stand_in:
+            mujoco.mj_kinematics(m, self.d)
+            self.obj = hand_stand_in(m, self.d, scene)
         arm = scene.arm
         self.qadr = arm.qpos_adr
         self.vadr = arm.dof_adr
@@ -95,7 +104,6 @@ class _Replay:
         self.pad_geoms = tuple(
             frozenset(g for g in range(m.ngeom) if m.geom_bodyid[g] == b) for b in pad_body_ids
         )
-        self.obj = scene.object_geom
         self.sample_steps = params.sample_steps
         self.ctrl = np.array(trajectory.start, dtype=np.float64)
         self.phase = REACH
@@ -128,9 +136,6 @@ class _Replay:
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._ctrl_view = self.d.ctrl[:9]
 
-        mujoco.mj_resetDataKeyframe(m, self.d, 0)
-        self.d.qpos[self.qadr] = trajectory.start
-        self.d.ctrl[:9] = trajectory.start
         mujoco.mj_forward(m, self.d)
 
     # -- stepping and recording -----------------------------------------------------------
@@ -478,7 +483,10 @@ class _Replay:
             if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
         )
         start, geom, dist, force = log.contacts()
-        touch, pad_force = pad_contacts(start, geom, dist, force, self.obj, self._pad_of)
+        obj = self.scene.object_geom
+        if self.obj != obj:
+            geom[geom == self.obj] = obj  # the twin's contacts are the object's
+        touch, pad_force = pad_contacts(start, geom, dist, force, obj, self._pad_of)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
             time=state[:, 0].copy(),
