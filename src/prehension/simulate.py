@@ -56,8 +56,8 @@ from prehension.model import (
 from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.replay_log import ReplayLog, pad_contacts
+from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
-from prehension.replay_standin import hand_stand_in
 from prehension.scene import Scene
 
 
@@ -70,25 +70,17 @@ class _Replay:
         self.scene = scene
         self.traj = trajectory
         self.p = params
-        m = copy.copy(scene.model)
-        m.opt.timestep = params.timestep
-        if params.sleep:
-            m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-            # The object starts asleep, at rest on the table where the scene puts it: it
-            # need not be simulated settling (a sinking of its soft contacts, 0.15 mm) before
-            # the hand comes.  Only this copy's policy changes.
-            tree = m.body_treeid[scene.object_body]
-            m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
+        # The replay's model (shared by the replays of this scene and setting, never
+        # changed) and data of its own, reset here.
+        prepared = replay_model(scene, params.timestep, params.sleep, params.capsule_stand_in)
+        m = prepared.model
         self.m = m
-        self.d = mujoco.MjData(m)
+        self.d = prepared.take_data(self)
         mujoco.mj_resetDataKeyframe(m, self.d, 0)
         self.d.qpos[scene.arm.qpos_adr] = trajectory.start
         self.d.ctrl[:9] = trajectory.start
         # The geom the pads touch on the object: its cylinder, or the cylinder's capsule twin.
-        self.obj = scene.object_geom
-        if params.capsule_stand_in:
-            mujoco.mj_kinematics(m, self.d)
-            self.obj = hand_stand_in(m, self.d, scene)
+        self.obj = prepared.pad_target
         arm = scene.arm
         self.qadr = arm.qpos_adr
         self.vadr = arm.dof_adr

@@ -1,0 +1,98 @@
+"""The physics replay's own copy of a scene's model, made once per scene and settings.
+
+The copy takes the replay's time step and sleep settings, starts the resting object asleep
+and lets the hand touch an upright cylinder through its capsule twin
+(:mod:`prehension.replay_standin`); the scene's model is never changed.  Copying a scene's
+model (its textures and meshes included) and allocating its ``MjData`` cost more than a
+tenth of a whole replay, so the copy is kept while the scene lives and shared, read-only,
+by every replay of that scene and setting; each replay takes an ``MjData`` of its own from
+a pool (one a replay gave back, reset by the replay, or a new one).
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import weakref
+from dataclasses import dataclass, field
+
+import mujoco
+
+from prehension.replay_standin import hand_stand_in
+from prehension.scene import Scene
+
+
+@dataclass
+class ReplayModel:
+    """A scene's model as one replay setting runs it.
+
+    Attributes:
+        model: the copy (shared; never changed after it is made).
+        pad_target: the geom the pads touch on the object: its own, or its capsule twin.
+        spare: ``MjData`` of the copy that replays gave back.
+    """
+
+    model: mujoco.MjModel
+    pad_target: int
+    spare: list[mujoco.MjData] = field(default_factory=list)
+
+    def take_data(self, owner: object) -> mujoco.MjData:
+        """An ``MjData`` of :attr:`model` for ``owner``, given back when ``owner`` is gone
+        (its state is whatever the last owner left: reset it)."""
+        try:
+            d = self.spare.pop()  # (atomic: two threads never get the same one)
+        except IndexError:
+            d = mujoco.MjData(self.model)
+        weakref.finalize(owner, self.spare.append, d)
+        return d
+
+
+_MODELS: dict[int, tuple[weakref.ref[Scene], dict[tuple[float, bool, bool], ReplayModel]]] = {}
+
+
+def _forget(_ref: weakref.ref[Scene], key: int) -> None:
+    _MODELS.pop(key, None)
+
+
+def replay_model(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> ReplayModel:
+    """The replay's model of ``scene`` for these settings, made on first use.
+
+    Args:
+        scene: the task scene (its model is copied, never changed).
+        timestep: the physics time step [s].
+        sleep: MuJoCo's island sleeping on, the object starting asleep at rest on the table.
+        stand_in: let the hand touch an upright cylinder through its capsule twin where
+            that is exact (:func:`~prehension.replay_standin.hand_stand_in`).
+    """
+    entry = _MODELS.get(id(scene))
+    if entry is None or entry[0]() is not scene:
+        entry = (weakref.ref(scene, functools.partial(_forget, key=id(scene))), {})
+        _MODELS[id(scene)] = entry
+    key = (float(timestep), bool(sleep), bool(stand_in))
+    found = entry[1].get(key)
+    if found is None:
+        found = _make(scene, *key)
+        entry[1][key] = found
+    return found
+
+
+def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> ReplayModel:
+    m = copy.copy(scene.model)
+    m.opt.timestep = timestep
+    if sleep:
+        m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        # The object starts asleep, at rest on the table where the scene puts it: it need
+        # not be simulated settling (a sinking of its soft contacts, 0.15 mm) before the
+        # hand comes.
+        tree = m.body_treeid[scene.object_body]
+        m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
+    target = scene.object_geom
+    if stand_in:
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        mujoco.mj_kinematics(m, d)
+        target = hand_stand_in(m, d, scene)
+    return ReplayModel(m, target)
+
+
+__all__ = ["ReplayModel", "replay_model"]
