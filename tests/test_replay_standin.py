@@ -1,6 +1,7 @@
-"""The replay's capsule twin of an upright cylinder: the arm meets the same surface (same
-contacts as with the cylinder, state by state), only where that is exact, and every other
-pair of the collision filter is kept."""
+"""The replay's stand-ins: the capsule twin of an upright cylinder (the arm meets the same
+surface: the same contacts as with the cylinder, state by state) and the table's top plane
+(the same contacts as the table's box), each only where that is exact, every other pair of
+the collision filter kept, their contacts recorded as the geoms they stand in for."""
 
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ def _arm_object_contacts(
         if obj not in (g1, g2):
             continue
         other = g2 if g1 == obj else g1
-        assert other in arm or m.geom_bodyid[other] == 0, m.geom(other).name
+        assert other in arm or m.body_weldid[m.geom_bodyid[other]] == 0, m.geom(other).name
         if other in arm:
             normal = np.array(c.frame[:3]) * (1.0 if g1 == other else -1.0)
             out[other] = (float(c.dist), np.array(c.pos), normal)
@@ -122,7 +123,7 @@ def test_the_filter_keeps_every_other_pair(case: tuple[Scene, Trajectory]) -> No
         for h in range(g + 1, m.ngeom):
             if h not in (obj, twin):
                 assert meets(m, g, h) == meets(base, g, h), (m.geom(g).name, m.geom(h).name)
-    assert meets(m, obj, m.geom("table").id) and meets(m, obj, scene.obstacle_geoms[0])
+    assert meets(m, obj, m.geom("table_top").id) and meets(m, obj, scene.obstacle_geoms[0])
     assert meets(m, obj, m.geom("trunk").id)
     # The scene's own model is untouched: the twin collides with nothing there.
     sm = scene.model
@@ -148,8 +149,85 @@ def test_the_grasp_is_the_same_through_the_twin(case: tuple[Scene, Trajectory]) 
     cyl = replay(scene, traj, ReplayParams(capsule_stand_in=False))
     for rec in (twin, cyl):
         assert physics_summary(rec)["ok"]
-        assert "object_capsule" not in {
-            n for c in rec.contacts[len(rec.time) - 1] for n in (c.geom1, c.geom2)
-        }
     assert np.abs(twin.object_pos[-1] - cyl.object_pos[-1]).max() < 5e-4
     assert np.abs(twin.pad_force[-1] - cyl.pad_force[-1]).max() < 0.1
+
+
+def _table_contacts(run: _Replay, scene: Scene, qpos: np.ndarray) -> list[tuple[float, ...]]:
+    m, d = run.m, run.d
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_collision(m, d)
+    table = {m.geom("table").id, m.geom("table_top").id}
+    return sorted(
+        (round(float(c.dist), 9), *np.round(c.pos, 7), *np.round(np.abs(c.frame[:3]), 7))
+        for c in d.contact[: d.ncon]
+        if table & {int(c.geom1), int(c.geom2)}
+    )
+
+
+def test_the_table_plane_gives_the_boxs_contacts() -> None:
+    # A box on the table touches it with its bottom face: the plane through the table's top
+    # gives the same contacts as the table's box, state by state, the object tipped a little
+    # and sunk into the table.
+    scene = compose(Box(pos=(0.05, 0.45), size=(0.04, 0.06, 0.08), yaw=0.3))
+    traj = Trajectory.direct(scene.start, scene.start)
+    plane = _Replay(scene, traj, ReplayParams(sleep=False))
+    box = _Replay(scene, traj, ReplayParams(sleep=False, table_plane=False))
+    assert plane.m.geom_contype[plane.m.geom("table").id] == 0
+    rng = np.random.default_rng(2)
+    adr = scene.object_qpos_adr
+    q0 = plane.d.qpos.copy()
+    found = 0
+    for _ in range(50):
+        q = q0.copy()
+        q[adr : adr + 3] += (*rng.normal(0.0, 0.02, 2), -rng.uniform(0.0, 5e-4))
+        tilt = np.radians(rng.uniform(0.0, 2.0)) / 2
+        axis = rng.normal(size=3) * [1, 1, 0]
+        turn = np.r_[np.cos(tilt), np.sin(tilt) * axis / np.linalg.norm(axis)]
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, turn, q0[adr + 3 : adr + 7])
+        q[adr + 3 : adr + 7] = quat
+        a, b = _table_contacts(plane, scene, q), _table_contacts(box, scene, q)
+        np.testing.assert_allclose(np.array(a), np.array(b), atol=1e-6)
+        found += len(a)
+    assert found >= 50
+
+
+def test_the_table_plane_only_away_from_the_edge() -> None:
+    # Within the longest transport of the table's edge the box stays.
+    near = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
+    edge = compose(Cylinder(pos=(0.5, 0.7), diameter=0.05))
+    for scene, used in ((near, True), (edge, False)):
+        run = _Replay(scene, Trajectory.direct(scene.start, scene.start), ReplayParams())
+        m = run.m
+        plane, table = m.geom("table_top").id, m.geom("table").id
+        assert (plane in run._recorded_as) == used
+        assert bool(m.geom_contype[plane]) == used and bool(m.geom_contype[table]) != used
+
+
+def test_contacts_with_the_plane_are_recorded_as_the_tables(
+    case: tuple[Scene, Trajectory],
+) -> None:
+    scene, traj = case
+    rec = replay(scene, traj)
+    names = {n for i in range(len(rec.time)) for c in rec.contacts[i] for n in (c.geom1, c.geom2)}
+    assert "table" in names and "table_top" not in names and "object_capsule" not in names
+
+
+def test_the_plane_meets_what_the_box_met(case: tuple[Scene, Trajectory]) -> None:
+    scene, traj = case
+    m = _Replay(scene, traj, ReplayParams()).m
+    base = _Replay(scene, traj, ReplayParams(table_plane=False)).m
+    plane, table = m.geom("table_top").id, m.geom("table").id
+
+    def meets(model: mujoco.MjModel, a: int, b: int) -> bool:
+        ct, ca = model.geom_contype, model.geom_conaffinity
+        return bool(ct[a] & ca[b] or ct[b] & ca[a])
+
+    for g in range(m.ngeom):
+        if g not in (plane, table):
+            assert meets(m, g, plane) == meets(base, g, table), m.geom(g).name
+            assert not meets(m, g, table)
+    for field in ("geom_friction", "geom_priority", "geom_solref", "geom_solimp", "geom_condim"):
+        np.testing.assert_array_equal(getattr(m, field)[plane], getattr(base, field)[table])

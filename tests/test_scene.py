@@ -365,6 +365,7 @@ def test_pregenerated_textures_compile_to_the_same_model() -> None:
     mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
     assert any(int(t.builtin) != 0 for t in mj.textures)  # the reference draws them
     scene_module._add_object(mj, spec, float(mj.body("upper_arm").pos[2]))
+    scene_module._add_table_plane(mj)
     reference = mj.compile()
     assert fast.ntex == reference.ntex > 0
     for name in dir(reference):

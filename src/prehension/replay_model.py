@@ -2,7 +2,8 @@
 
 The copy takes the replay's time step and sleep settings, starts the resting object asleep
 and lets the hand touch an upright cylinder through its capsule twin
-(:mod:`prehension.replay_standin`); the scene's model is never changed.  Copying a scene's
+(:mod:`prehension.replay_standin`) and rests the object on the table's top plane; the
+scene's model is never changed.  Copying a scene's
 model (its textures and meshes included) and allocating its ``MjData`` cost more than a
 tenth of a whole replay, so the copy is kept while the scene lives and shared, read-only,
 by every replay of that scene and setting; each replay takes an ``MjData`` of its own from
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 
-from prehension.replay_standin import hand_stand_in
+from prehension.replay_standin import hand_stand_in, table_plane
 from prehension.scene import Scene
 
 
@@ -29,11 +30,14 @@ class ReplayModel:
     Attributes:
         model: the copy (shared; never changed after it is made).
         pad_target: the geom the pads touch on the object: its own, or its capsule twin.
+        recorded_as: stand-in geoms and the geoms whose contacts they make (the twin's are
+            the object's, the table plane's the table's).
         spare: ``MjData`` of the copy that replays gave back.
     """
 
     model: mujoco.MjModel
     pad_target: int
+    recorded_as: dict[int, int]
     spare: list[mujoco.MjData] = field(default_factory=list)
 
     def take_data(self, owner: object) -> mujoco.MjData:
@@ -47,14 +51,17 @@ class ReplayModel:
         return d
 
 
-_MODELS: dict[int, tuple[weakref.ref[Scene], dict[tuple[float, bool, bool], ReplayModel]]] = {}
+_Key = tuple[float, bool, bool, bool]
+_MODELS: dict[int, tuple[weakref.ref[Scene], dict[_Key, ReplayModel]]] = {}
 
 
 def _forget(_ref: weakref.ref[Scene], key: int) -> None:
     _MODELS.pop(key, None)
 
 
-def replay_model(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> ReplayModel:
+def replay_model(
+    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: bool
+) -> ReplayModel:
     """The replay's model of ``scene`` for these settings, made on first use.
 
     Args:
@@ -63,12 +70,14 @@ def replay_model(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> 
         sleep: MuJoCo's island sleeping on, the object starting asleep at rest on the table.
         stand_in: let the hand touch an upright cylinder through its capsule twin where
             that is exact (:func:`~prehension.replay_standin.hand_stand_in`).
+        plane: let the table's top plane stand in for its box where that is exact
+            (:func:`~prehension.replay_standin.table_plane`).
     """
     entry = _MODELS.get(id(scene))
     if entry is None or entry[0]() is not scene:
         entry = (weakref.ref(scene, functools.partial(_forget, key=id(scene))), {})
         _MODELS[id(scene)] = entry
-    key = (float(timestep), bool(sleep), bool(stand_in))
+    key = (float(timestep), bool(sleep), bool(stand_in), bool(plane))
     found = entry[1].get(key)
     if found is None:
         found = _make(scene, *key)
@@ -76,7 +85,7 @@ def replay_model(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> 
     return found
 
 
-def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> ReplayModel:
+def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: bool) -> ReplayModel:
     m = copy.copy(scene.model)
     m.opt.timestep = timestep
     if sleep:
@@ -87,12 +96,19 @@ def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool) -> ReplayM
         tree = m.body_treeid[scene.object_body]
         m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
     target = scene.object_geom
-    if stand_in:
+    recorded_as: dict[int, int] = {}
+    if stand_in or plane:
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)
         mujoco.mj_kinematics(m, d)
-        target = hand_stand_in(m, d, scene)
-    return ReplayModel(m, target)
+        if stand_in:
+            target = hand_stand_in(m, d, scene)
+            if target != scene.object_geom:
+                recorded_as[target] = scene.object_geom
+        top = table_plane(m, d, scene) if plane else None
+        if top is not None:
+            recorded_as[top] = int(m.geom("table").id)
+    return ReplayModel(m, target, recorded_as)
 
 
 __all__ = ["ReplayModel", "replay_model"]

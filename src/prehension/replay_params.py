@@ -68,6 +68,10 @@ class ReplayParams:
             arm's capsules occupy, so the same contacts, tested analytically rather than by
             MuJoCo's general convex solver.  Used only where it is exact at the start (the
             object upright and spanning the arm's slab); False: the cylinder itself.
+        table_plane: rest the object on the plane through the table's top face instead of
+            the table's box (:func:`prehension.replay_standin.table_plane`): the same face,
+            tested analytically with every object shape.  Used only where the object starts
+            far enough from the face's edges never to reach them; False: the box itself.
     """
 
     timestep: float = 0.002
@@ -84,6 +88,7 @@ class ReplayParams:
     hold_duration: float = 0.1
     sleep: bool = True
     capsule_stand_in: bool = True
+    table_plane: bool = True
 
     def __post_init__(self) -> None:
         v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
@@ -97,10 +102,9 @@ class ReplayParams:
         )
         if not isinstance(self.sleep, bool):
             raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
-        if not isinstance(self.capsule_stand_in, bool):
-            raise InvalidInputError(
-                "capsule_stand_in", f"must be True or False, got {self.capsule_stand_in!r}"
-            )
+        for name in ("capsule_stand_in", "table_plane"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidInputError(name, f"must be True or False, got {getattr(self, name)!r}")
         if self.feedforward not in FEEDFORWARDS:
             raise InvalidInputError(
                 "feedforward", f"must be one of {list(FEEDFORWARDS)}, got {self.feedforward!r}"

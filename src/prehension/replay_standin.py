@@ -17,6 +17,13 @@ the cylinder's contact parameters.
 
 While the object tilts in the grip the two stay the same as long as the arm touches the
 object's side, away from its end faces (the twin's rounded ends lie beyond them).
+
+The table is a box, and MuJoCo tests a box against a cylinder or a mesh with the same
+convex solver.  What rests on the table touches only its top face, and a plane through that
+face (:data:`prehension.scene.TABLE_PLANE`, inert in the scene) gives the same contacts
+there, analytically, with a cylinder, a box or a mesh; :func:`table_plane` lets it stand in
+for the box where the object starts on the top face at least the longest transport
+(:data:`TRANSPORT_REACH`) from its edges.
 """
 
 from __future__ import annotations
@@ -25,7 +32,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.scene import OBJECT_CAPSULE, Scene
+from prehension.scene import OBJECT_CAPSULE, TABLE_PLANE, Scene
+
+#: How far the object may be carried on the table [m]: the longest transport displacement
+#: (:class:`~prehension.replay_params.ReplayParams`) and a margin for slip.
+TRANSPORT_REACH = 0.16
 
 _CONTACT_FIELDS = (
     "geom_condim",
@@ -158,4 +169,57 @@ def hand_stand_in(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int:
     return twin
 
 
-__all__ = ["hand_stand_in"]
+def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int | None:
+    """Let the table's top plane stand in for the table's box, on the replay's model copy
+    ``m`` (in place), where the object starts on the top face at least
+    :data:`TRANSPORT_REACH` plus its bounding radius from the face's edges.
+
+    The plane takes the box's collision bits and contact parameters, the box collides with
+    nothing; the pair filter is checked against the old one (the plane's pairs are the box's)
+    and ``m`` left as it was if anything differs.
+
+    Args:
+        m: the replay's copy of the scene's model (changed in place).
+        d: its data at the start, kinematics computed.
+        scene: the scene the copy was made from.
+
+    Returns:
+        The plane's geom, or ``None`` where it does not stand in.
+    """
+    plane = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_PLANE)
+    box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    if plane < 0 or box < 0 or m.geom_type[box] != mujoco.mjtGeom.mjGEOM_BOX:
+        return None
+    if m.geom_type[plane] != mujoco.mjtGeom.mjGEOM_PLANE or m.body_weldid[m.geom_bodyid[plane]]:
+        return None  # not a plane fixed to the world
+    rot = d.geom_xmat[box].reshape(3, 3)
+    if not np.allclose(d.geom_xmat[plane], d.geom_xmat[box], atol=1e-12) or abs(rot[2, 2]) < 1:
+        return None  # the plane is not parallel to an upright box
+    half = m.geom_size[box]
+    top = d.geom_xpos[box] + rot[:, 2] * half[2]
+    if abs(float(d.geom_xpos[plane][2] - top[2])) > 1e-12:
+        return None  # not through the top face
+    reach = TRANSPORT_REACH + float(m.geom_rbound[scene.object_geom])
+    offset = rot.T @ (d.geom_xpos[scene.object_geom] - top)
+    if np.any(np.abs(offset[:2]) + reach > half[:2]):
+        return None  # the object could leave the top face
+    before = _meets(m)
+    saved = (m.geom_contype.copy(), m.geom_conaffinity.copy())
+    ct, ca = m.geom_contype, m.geom_conaffinity
+    ct[plane], ca[plane] = ct[box], ca[box]
+    ct[box] = ca[box] = 0
+    after = _meets(m)
+    want = before.copy()
+    want[plane, :], want[:, plane] = before[box, :], before[:, box]
+    want[plane, plane] = before[box, box]
+    want[box, :] = want[:, box] = False
+    if not np.array_equal(after, want):
+        m.geom_contype[:], m.geom_conaffinity[:] = saved
+        return None
+    m.body_contype[:], m.body_conaffinity[:] = _body_bits(m)
+    for field in _CONTACT_FIELDS:
+        getattr(m, field)[plane] = getattr(m, field)[box]
+    return plane
+
+
+__all__ = ["TRANSPORT_REACH", "hand_stand_in", "table_plane"]

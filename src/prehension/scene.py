@@ -41,6 +41,10 @@ _OBJECT_BITS = 3
 #: scene query ignore it); the physics replay may let the hand touch it instead of the
 #: cylinder (:mod:`prehension.replay_standin`).
 OBJECT_CAPSULE = "object_capsule"
+#: The table top's inert plane (and its static body, the last of the scene's bodies, so no
+#: other id moves): the physics replay may rest the object on it instead of the table's box
+#: (:mod:`prehension.replay_standin`); it collides with nothing in the scene's model.
+TABLE_PLANE = "table_top"
 _WORKSPACE = (-0.6, 0.8, 0.0, 0.8)  # table top: x min, x max, y min, y max [m]
 
 
@@ -423,7 +427,22 @@ def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...
     names = tuple(
         _add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)
     )
+    _add_table_plane(mj)
     return mj, target, names
+
+
+def _add_table_plane(mj: mujoco.MjSpec) -> None:
+    """The table top's inert plane (:data:`TABLE_PLANE`), in a static body after all others."""
+    table = mj.geom("table")
+    top = [float(table.pos[0]), float(table.pos[1]), float(table.pos[2] + table.size[2])]
+    mj.worldbody.add_body(name=TABLE_PLANE, pos=top).add_geom(
+        name=TABLE_PLANE,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[float(table.size[0]), float(table.size[1]), 0.1],
+        contype=0,
+        conaffinity=0,
+        group=3,
+    )
 
 
 #: Texels of the builtin textures of ``scene.xml``, by their defining attributes
@@ -739,6 +758,7 @@ DEFAULT_OBJECT_DIAMETER = 0.05
 __all__ = [
     "MAX_GRASP_WIDTH",
     "OBJECT_CAPSULE",
+    "TABLE_PLANE",
     "Box",
     "Cylinder",
     "Mesh",

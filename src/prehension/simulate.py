@@ -72,7 +72,10 @@ class _Replay:
         self.p = params
         # The replay's model (shared by the replays of this scene and setting, never
         # changed) and data of its own, reset here.
-        prepared = replay_model(scene, params.timestep, params.sleep, params.capsule_stand_in)
+        prepared = replay_model(
+            scene, params.timestep, params.sleep, params.capsule_stand_in, params.table_plane
+        )
+        self._recorded_as = prepared.recorded_as
         m = prepared.model
         self.m = m
         self.d = prepared.take_data(self)
@@ -476,8 +479,8 @@ class _Replay:
         )
         start, geom, dist, force = log.contacts()
         obj = self.scene.object_geom
-        if self.obj != obj:
-            geom[geom == self.obj] = obj  # the twin's contacts are the object's
+        for stand_in, real in self._recorded_as.items():
+            geom[geom == stand_in] = real  # the twin's contacts are the object's, ...
         touch, pad_force = pad_contacts(start, geom, dist, force, obj, self._pad_of)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
