@@ -442,22 +442,25 @@ class _Replay:
         arm = self.scene.arm
         idx = list(ARM_JOINTS)
 
-        def feature(q: NDArray[np.float64]) -> NDArray[np.float64]:
-            pts = arm.planar(q)
-            return np.array([*(0.5 * (pts.index_pad + pts.thumb_pad)), pts.hand_angle])
+        def features(qs: NDArray[np.float64]) -> NDArray[np.float64]:
+            """The grasp point (x, y) [m] and hand angle [rad] of each posture, (k, 3)."""
+            pts = arm.planar(qs)
+            return np.concatenate(
+                (0.5 * (pts.index_pad + pts.thumb_pad), pts.hand_angle[..., None]), axis=-1
+            )
 
-        want = feature(posture) + np.array([disp[0], disp[1], 0.0])
+        want = features(posture[None])[0] + np.array([disp[0], disp[1], 0.0])
         q = posture.copy()
+        steps = np.zeros((4, 9))
+        steps[[1, 2, 3], idx] = 1e-6
         for _ in range(20):
-            here = feature(q)
+            # The posture and its three forward-difference neighbours, in one batch.
+            f = features(q + steps)
+            here = f[0]
             err = want - here
             if np.linalg.norm(err) < 1e-9:
                 break
-            jac = np.zeros((3, 3))
-            for c, i in enumerate(idx):
-                dq = np.zeros(9)
-                dq[i] = 1e-6
-                jac[:, c] = (feature(q + dq) - here) / 1e-6
+            jac = ((f[1:] - here) / 1e-6).T
             q[idx] = np.clip(
                 q[idx] + np.linalg.lstsq(jac, err, rcond=None)[0], self.lower[idx], self.upper[idx]
             )
