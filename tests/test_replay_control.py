@@ -59,6 +59,7 @@ def test_pad_state_reads_every_contact_as_mujoco_does(case: tuple[Scene, Traject
     scene, traj = case
     run = _Replay(scene, traj, ReplayParams())
     run.reach()
+    assert run.grip.touching() == _pads_one_by_one(run)[0].tolist() == [False, False]
     run.close()
     checked = touching = 0
     # Step on through the transport's first half, comparing at every step.
@@ -67,6 +68,7 @@ def test_pad_state_reads_every_contact_as_mujoco_does(case: tuple[Scene, Traject
         touch, force, hits = run.pad_state()
         ref_touch, ref_force, ref_hits = _pads_one_by_one(run)
         np.testing.assert_array_equal(touch, ref_touch)
+        assert run.grip.touching() == touch.tolist()
         np.testing.assert_array_equal(force, ref_force)
         for hit, ref in zip(hits, ref_hits, strict=True):
             assert (hit is None) == (ref is None)

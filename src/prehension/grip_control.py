@@ -79,7 +79,6 @@ class GripController:
             (np.array(c), np.array(vadr[list(c)]), kp[list(c)]) for c in DIGIT_CHAINS
         )
         self._force = np.zeros(6)
-        self._direction = np.zeros(3)
         self._jac = np.zeros((3, m.nv))
         self.base = np.array(base, dtype=np.float64)
         self.line = np.array([1.0, 0.0])
@@ -175,21 +174,41 @@ class GripController:
         out = base.copy()
         jac = self._jac
         f = self.grip_force * self.level
-        direction = self._direction
         for k, (idx, dofs, kp) in enumerate(self._chain_cols):
             hit = hits[k]
-            direction[2] = 0.0
             if hit is None:
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                direction[:2] = self.line if k == 0 else -self.line
+                ux, uy = float(self.line[0]), float(self.line[1])
+                if k:
+                    ux, uy = -ux, -uy
             else:
                 point, normal, body = hit
-                direction[:2] = normal[:2]
-                direction /= max(math.sqrt(float(direction.dot(direction))), 1e-9)
+                ux, uy = float(normal[0]), float(normal[1])
+                norm = max(math.sqrt(ux * ux + uy * uy), 1e-9)
+                ux, uy = ux / norm, uy / norm
                 mujoco.mj_jac(m, d, jac, None, point, body)
-            tau = jac[:, dofs].T @ (f * direction)
+            # J^T (f u) with u in the table's plane: the Jacobian's x and y rows.
+            tau = jac[0, dofs] * (f * ux) + jac[1, dofs] * (f * uy)
             out[idx] = base[idx] + tau / kp
         return out
+
+    def touching(self) -> list[bool]:
+        """Whether each pad's phalanx touches the object (distance <= 0), from the contacts
+        of the last physics step: :meth:`pad_state`'s first answer, without the forces."""
+        touch = [False, False]
+        d = self.d
+        n = d.ncon
+        if n == 0:
+            return touch
+        contact = d.contact
+        obj, pad_of = self.obj, self._pad_of_list
+        for (g1, g2), di in zip(contact.geom.tolist(), contact.dist.tolist(), strict=True):
+            if di > 0:
+                continue
+            k = pad_of[g2] if g1 == obj else pad_of[g1] if g2 == obj else -1
+            if k >= 0:
+                touch[k] = True
+        return touch
 
     def update(self, rows: NDArray[np.float64], fingers: list[int]) -> None:
         """From the present contacts: follow the load (:meth:`follow_load`), then

@@ -266,7 +266,7 @@ class _Replay:
         bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
         speed = p.close_speed
         while d.time < t_end - 1e-9 and not touched.all():
-            touch, _, _ = self.pad_state()
+            touch = self.grip.touching()
             ctrl = self.ctrl.copy()
             line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
             width = math.sqrt(float(line.dot(line)))  # np.linalg.norm's sum, the same bits
@@ -284,7 +284,8 @@ class _Replay:
                 step = self._limited_step(
                     jac[:2][:, vadr], (u if k == 0 else -u) * speed * dt, here, idx
                 )
-                ctrl[idx] = np.clip(here + step, *bounds[k])
+                lo, hi = bounds[k]
+                ctrl[idx] = np.minimum(np.maximum(here + step, lo), hi)  # np.clip's bits
             self._set_ctrl(ctrl)
             self.run_steps(cs)
         # Squeeze: press each pad along the pad line with the grip force.
@@ -317,8 +318,12 @@ class _Replay:
         sits at a limit the step would pass are frozen and the rest re-solved."""
         lower, upper = self.lower[idx], self.upper[idx]
         damp = self._damp
-        # The first try moves every joint; most steps pass no limit and end there.
-        dq = j.T @ np.linalg.solve(j @ j.T + damp, dx)
+        # The first try moves every joint; most steps pass no limit and end there (the 2 x 2
+        # system solved in closed form).
+        (a, b), (c, e) = (j @ j.T + damp).tolist()
+        x, y = float(dx[0]), float(dx[1])
+        det = a * e - b * c
+        dq = j.T @ np.array([(e * x - b * y) / det, (a * y - c * x) / det])
         at_low, at_high = ctrl <= lower + 1e-9, ctrl >= upper - 1e-9
         if not ((at_low & (dq < 0)) | (at_high & (dq > 0))).any():
             return dq
