@@ -116,14 +116,15 @@ class ReplayLog:
         self.sites = np.empty((cap, m.nsite, 3))
         self.phase = np.empty(cap, dtype=np.int64)
         self.con_start = np.zeros(cap + 1, dtype=np.int64)
+        # Per sample, where its constraint forces begin in their flat log.
+        self.efc_start = np.zeros(cap, dtype=np.int64)
         self.nc = 0
         ccap = 8 * cap
         self.con_geom = np.empty((ccap, 2), dtype=np.int32)
         self.con_dist = np.empty(ccap)
         # Per contact, where its constraint rows begin among its sample's constraint forces
-        # (-1: none), where that sample's forces begin in their flat log, and its dimension.
+        # (-1: none), and its dimension.
         self.con_efc = np.empty(ccap, dtype=np.int64)
-        self.con_base = np.empty(ccap, dtype=np.int64)
         self.con_dim = np.empty(ccap, dtype=np.int32)
         self.ne = 0
         self.efc = np.empty(8 * ccap)
@@ -134,39 +135,41 @@ class ReplayLog:
         """Append one sample: the state now, the targets ``ctrl`` (9,) [rad] and ``phase``.
         Contacts and forces are those of the last physics step (at most one time step older
         than the state)."""
-        d, m = self.d, self.m
+        d = self.d
         i = self.n
-        if i == len(self.state):
-            for name in ("state", "target", "sites", "phase"):
+        if i == len(self.phase):
+            for name in ("state", "target", "sites", "phase", "efc_start"):
                 setattr(self, name, _grown(getattr(self, name), 2 * i))
             self.con_start = _grown(self.con_start, 2 * i + 1)
-        mujoco.mj_getState(m, d, self.state[i], self.spec)
+        mujoco.mj_getState(self.m, d, self.state[i], self.spec)
         self.target[i] = ctrl
         self.sites[i] = self._site_xpos
         self.phase[i] = phase
         self.n = i + 1
         n = d.ncon
+        if not n:
+            self.con_start[i + 1] = self.nc
+            return
         t = self.nc
-        if n:
-            if t + n > len(self.con_dist):
-                size = 2 * (t + n)
-                for name in ("con_geom", "con_dist", "con_efc", "con_base", "con_dim"):
-                    setattr(self, name, _grown(getattr(self, name), size))
-            contact = d.contact
-            self.con_geom[t : t + n] = contact.geom
-            self.con_dist[t : t + n] = contact.dist
-            self.con_dim[t : t + n] = contact.dim
-            self.con_efc[t : t + n] = contact.efc_address
-            ne, e = d.nefc, self.ne
-            self.con_base[t : t + n] = e
-            if ne:
-                if e + ne > len(self.efc):
-                    self.efc = _grown(self.efc, 2 * (e + ne))
-                self.efc[e : e + ne] = d.efc_force
-                self.ne = e + ne
-            t += n
-            self.nc = t
-        self.con_start[i + 1] = t
+        if t + n > len(self.con_dist):
+            size = 2 * (t + n)
+            for name in ("con_geom", "con_dist", "con_efc", "con_dim"):
+                setattr(self, name, _grown(getattr(self, name), size))
+        contact = d.contact
+        end = t + n
+        self.con_geom[t:end] = contact.geom
+        self.con_dist[t:end] = contact.dist
+        self.con_dim[t:end] = contact.dim
+        self.con_efc[t:end] = contact.efc_address
+        ne, e = d.nefc, self.ne
+        self.efc_start[i] = e
+        if ne:
+            if e + ne > len(self.efc):
+                self.efc = _grown(self.efc, 2 * (e + ne))
+            self.efc[e : e + ne] = d.efc_force
+            self.ne = e + ne
+        self.nc = end
+        self.con_start[i + 1] = end
 
     def contacts(
         self,
@@ -175,9 +178,11 @@ class ReplayLog:
         (k, 2), distances [m] (k,) and normal forces [N] (k,), as new arrays."""
         n, nc = self.n, self.nc
         efc = self.con_efc[:nc]
+        # Each contact's sample's first constraint force in the flat log.
+        base = np.repeat(self.efc_start[:n], np.diff(self.con_start[: n + 1]))
         force = normal_forces(
             self.efc[: self.ne],
-            np.where(efc >= 0, efc + self.con_base[:nc], -1),
+            np.where(efc >= 0, efc + base, -1),
             self.con_dim[:nc],
             self._pyramidal,
         )
