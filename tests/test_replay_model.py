@@ -19,7 +19,7 @@ def test_a_given_back_data_replays_bit_for_bit() -> None:
     before = (scene.model.opt.enableflags, scene.model.tree_sleep_policy.copy())
     plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
     assert plan.feasible, plan.reason
-    prepared = replay_model(scene, 0.002, True, True, True)
+    prepared = replay_model(scene, 0.002, True, True, 0.05)
     first = replay(scene, plan.trajectory)
     gc.collect()
     assert len(prepared.spare) == 1  # the first replay gave its data back
@@ -32,8 +32,8 @@ def test_a_given_back_data_replays_bit_for_bit() -> None:
     np.testing.assert_array_equal(first.contacts.force, second.contacts.force)
     assert first.warnings == second.warnings
     # One copy per setting; the scene's own model is as it was.
-    assert replay_model(scene, 0.002, True, True, True) is prepared
-    assert replay_model(scene, 0.002, False, True, True) is not prepared
+    assert replay_model(scene, 0.002, True, True, 0.05) is prepared
+    assert replay_model(scene, 0.002, False, True, 0.05) is not prepared
     assert scene.model.opt.enableflags == before[0]
     np.testing.assert_array_equal(scene.model.tree_sleep_policy, before[1])
     two = [_Replay(scene, plan.trajectory, ReplayParams()) for _ in range(2)]

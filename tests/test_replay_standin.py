@@ -195,11 +195,19 @@ def test_the_table_plane_gives_the_boxs_contacts() -> None:
 
 
 def test_the_table_plane_only_away_from_the_edge() -> None:
-    # Within the longest transport of the table's edge the box stays.
+    # Where the transport (and a margin) could carry the object off the top face, the box
+    # stays: 10 cm from the far edge never, 20 cm from it for the 5 cm transport only.
     near = compose(Cylinder(pos=(0.0, 0.5), diameter=0.05))
+    middle = compose(Cylinder(pos=(0.0, 0.6), diameter=0.05))
     edge = compose(Cylinder(pos=(0.5, 0.7), diameter=0.05))
-    for scene, used in ((near, True), (edge, False)):
-        run = _Replay(scene, Trajectory.direct(scene.start, scene.start), ReplayParams())
+    short, long = ReplayParams(), ReplayParams(transport_displacement=(0.0, -0.15))
+    for scene, params, used in (
+        (near, long, True),
+        (middle, short, True),
+        (middle, long, False),
+        (edge, short, False),
+    ):
+        run = _Replay(scene, Trajectory.direct(scene.start, scene.start), params)
         m = run.m
         plane, table = m.geom("table_top").id, m.geom("table").id
         assert (plane in run._recorded_as) == used

@@ -51,7 +51,7 @@ class ReplayModel:
         return d
 
 
-_Key = tuple[float, bool, bool, bool]
+_Key = tuple[float, bool, bool, float | None]
 _MODELS: dict[int, tuple[weakref.ref[Scene], dict[_Key, ReplayModel]]] = {}
 
 
@@ -60,7 +60,7 @@ def _forget(_ref: weakref.ref[Scene], key: int) -> None:
 
 
 def replay_model(
-    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: bool
+    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: float | None
 ) -> ReplayModel:
     """The replay's model of ``scene`` for these settings, made on first use.
 
@@ -70,14 +70,15 @@ def replay_model(
         sleep: MuJoCo's island sleeping on, the object starting asleep at rest on the table.
         stand_in: let the hand touch an upright cylinder through its capsule twin where
             that is exact (:func:`~prehension.replay_standin.hand_stand_in`).
-        plane: let the table's top plane stand in for its box where that is exact
-            (:func:`~prehension.replay_standin.table_plane`).
+        plane: the transport's length [m], to let the table's top plane stand in for its
+            box where the object cannot reach the top face's edges
+            (:func:`~prehension.replay_standin.table_plane`); ``None``: the box.
     """
     entry = _MODELS.get(id(scene))
     if entry is None or entry[0]() is not scene:
         entry = (weakref.ref(scene, functools.partial(_forget, key=id(scene))), {})
         _MODELS[id(scene)] = entry
-    key = (float(timestep), bool(sleep), bool(stand_in), bool(plane))
+    key = (float(timestep), bool(sleep), bool(stand_in), None if plane is None else float(plane))
     found = entry[1].get(key)
     if found is None:
         found = _make(scene, *key)
@@ -85,7 +86,9 @@ def replay_model(
     return found
 
 
-def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: bool) -> ReplayModel:
+def _make(
+    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: float | None
+) -> ReplayModel:
     m = copy.copy(scene.model)
     m.opt.timestep = timestep
     if sleep:
@@ -97,7 +100,7 @@ def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: boo
         m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
     target = scene.object_geom
     recorded_as: dict[int, int] = {}
-    if stand_in or plane:
+    if stand_in or plane is not None:
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)
         mujoco.mj_kinematics(m, d)
@@ -105,7 +108,7 @@ def _make(scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: boo
             target = hand_stand_in(m, d, scene)
             if target != scene.object_geom:
                 recorded_as[target] = scene.object_geom
-        top = table_plane(m, d, scene) if plane else None
+        top = None if plane is None else table_plane(m, d, scene, plane)
         if top is not None:
             recorded_as[top] = int(m.geom("table").id)
     return ReplayModel(m, target, recorded_as)

@@ -71,7 +71,8 @@ class ReplayParams:
         table_plane: rest the object on the plane through the table's top face instead of
             the table's box (:func:`prehension.replay_standin.table_plane`): the same face,
             tested analytically with every object shape.  Used only where the object starts
-            far enough from the face's edges never to reach them; False: the box itself.
+            farther from the face's edges than the transport carries it, with a margin;
+            False: the box itself.
     """
 
     timestep: float = 0.002

@@ -22,8 +22,8 @@ The table is a box, and MuJoCo tests a box against a cylinder or a mesh with the
 convex solver.  What rests on the table touches only its top face, and a plane through that
 face (:data:`prehension.scene.TABLE_PLANE`, inert in the scene) gives the same contacts
 there, analytically, with a cylinder, a box or a mesh; :func:`table_plane` lets it stand in
-for the box where the object starts on the top face at least the longest transport
-(:data:`TRANSPORT_REACH`) from its edges.
+for the box where the object starts on the top face farther from its edges than the
+transport carries it, with a margin (:data:`EDGE_MARGIN`).
 """
 
 from __future__ import annotations
@@ -34,9 +34,10 @@ from numpy.typing import NDArray
 
 from prehension.scene import OBJECT_CAPSULE, TABLE_PLANE, Scene
 
-#: How far the object may be carried on the table [m]: the longest transport displacement
-#: (:class:`~prehension.replay_params.ReplayParams`) and a margin for slip.
-TRANSPORT_REACH = 0.16
+#: How much farther than the transport carries it the object must start from the table
+#: top's edges for the plane to stand in [m]: a grasp that pushes it farther has failed long
+#: before (the replay's criteria allow 2 mm before contact and 5 mm of slip).
+EDGE_MARGIN = 0.03
 
 _CONTACT_FIELDS = (
     "geom_condim",
@@ -169,10 +170,10 @@ def hand_stand_in(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int:
     return twin
 
 
-def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int | None:
+def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene, carry: float) -> int | None:
     """Let the table's top plane stand in for the table's box, on the replay's model copy
-    ``m`` (in place), where the object starts on the top face at least
-    :data:`TRANSPORT_REACH` plus its bounding radius from the face's edges.
+    ``m`` (in place), where the object starts on the top face at least ``carry`` plus
+    :data:`EDGE_MARGIN` plus its bounding radius from the face's edges.
 
     The plane takes the box's collision bits and contact parameters, the box collides with
     nothing; the pair filter is checked against the old one (the plane's pairs are the box's)
@@ -182,6 +183,7 @@ def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int | None
         m: the replay's copy of the scene's model (changed in place).
         d: its data at the start, kinematics computed.
         scene: the scene the copy was made from.
+        carry: the transport's length [m].
 
     Returns:
         The plane's geom, or ``None`` where it does not stand in.
@@ -199,7 +201,7 @@ def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int | None
     top = d.geom_xpos[box] + rot[:, 2] * half[2]
     if abs(float(d.geom_xpos[plane][2] - top[2])) > 1e-12:
         return None  # not through the top face
-    reach = TRANSPORT_REACH + float(m.geom_rbound[scene.object_geom])
+    reach = carry + EDGE_MARGIN + float(m.geom_rbound[scene.object_geom])
     offset = rot.T @ (d.geom_xpos[scene.object_geom] - top)
     if np.any(np.abs(offset[:2]) + reach > half[:2]):
         return None  # the object could leave the top face
@@ -222,4 +224,4 @@ def table_plane(m: mujoco.MjModel, d: mujoco.MjData, scene: Scene) -> int | None
     return plane
 
 
-__all__ = ["TRANSPORT_REACH", "hand_stand_in", "table_plane"]
+__all__ = ["EDGE_MARGIN", "hand_stand_in", "table_plane"]

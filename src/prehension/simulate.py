@@ -72,8 +72,9 @@ class _Replay:
         self.p = params
         # The replay's model (shared by the replays of this scene and setting, never
         # changed) and data of its own, reset here.
+        carry = math.hypot(*params.transport_displacement) if params.table_plane else None
         prepared = replay_model(
-            scene, params.timestep, params.sleep, params.capsule_stand_in, params.table_plane
+            scene, params.timestep, params.sleep, params.capsule_stand_in, carry
         )
         self._recorded_as = prepared.recorded_as
         m = prepared.model
