@@ -36,6 +36,15 @@ PAD_GEOMS = ("index_3_collision", "thumb_3_collision")
 MAX_GRASP_WIDTH = 0.12
 #: Objects and obstacles collide with the arm (bit 0) and rest on the table (bit 1).
 _OBJECT_BITS = 3
+#: An upright cylinder object's inert capsule twin: the same radius, its straight part the
+#: cylinder's height.  It collides with nothing in the scene's model (the planner and every
+#: scene query ignore it); the physics replay may let the hand touch it instead of the
+#: cylinder (:mod:`prehension.replay_standin`).
+OBJECT_CAPSULE = "object_capsule"
+#: The table top's inert plane (and its static body, the last of the scene's bodies, so no
+#: other id moves): the physics replay may rest the object on it instead of the table's box
+#: (:mod:`prehension.replay_standin`); it collides with nothing in the scene's model.
+TABLE_PLANE = "table_top"
 _WORKSPACE = (-0.6, 0.8, 0.0, 0.8)  # table top: x min, x max, y min, y max [m]
 
 
@@ -418,7 +427,22 @@ def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...
     names = tuple(
         _add_obstacle(mj, f"obstacle_{i}", ob, plane_z) for i, ob in enumerate(spec.obstacles)
     )
+    _add_table_plane(mj)
     return mj, target, names
+
+
+def _add_table_plane(mj: mujoco.MjSpec) -> None:
+    """The table top's inert plane (:data:`TABLE_PLANE`), in a static body after all others."""
+    table = mj.geom("table")
+    top = [float(table.pos[0]), float(table.pos[1]), float(table.pos[2] + table.size[2])]
+    mj.worldbody.add_body(name=TABLE_PLANE, pos=top).add_geom(
+        name=TABLE_PLANE,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[float(table.size[0]), float(table.size[1]), 0.1],
+        contype=0,
+        conaffinity=0,
+        group=3,
+    )
 
 
 #: Texels of the builtin textures of ``scene.xml``, by their defining attributes
@@ -501,6 +525,15 @@ def _add_object(mj: mujoco.MjSpec, spec: SceneSpec, plane_z: float) -> Target:
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             size=[t.diameter / 2, t.height / 2, 0.0],
             **common,
+        )
+        body.add_geom(
+            name=OBJECT_CAPSULE,
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[t.diameter / 2, t.height / 2, 0.0],
+            contype=0,
+            conaffinity=0,
+            group=3,
+            mass=0.0,
         )
         return Target(np.array(t.pos, dtype=np.float64), float(t.diameter), 0.0)
     # The pads' friction on the object: the arm's geoms take priority in MuJoCo's contact
@@ -724,6 +757,8 @@ DEFAULT_OBJECT_DIAMETER = 0.05
 
 __all__ = [
     "MAX_GRASP_WIDTH",
+    "OBJECT_CAPSULE",
+    "TABLE_PLANE",
     "Box",
     "Cylinder",
     "Mesh",

@@ -56,6 +56,7 @@ from prehension.model import (
 from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.replay_log import ReplayLog, pad_contacts
+from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.scene import Scene
 
@@ -69,12 +70,21 @@ class _Replay:
         self.scene = scene
         self.traj = trajectory
         self.p = params
-        m = copy.copy(scene.model)
-        m.opt.timestep = params.timestep
-        if params.sleep:
-            m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        # The replay's model (shared by the replays of this scene and setting, never
+        # changed) and data of its own, reset here.
+        carry = math.hypot(*params.transport_displacement) if params.table_plane else None
+        prepared = replay_model(
+            scene, params.timestep, params.sleep, params.capsule_stand_in, carry
+        )
+        self._recorded_as = prepared.recorded_as
+        m = prepared.model
         self.m = m
-        self.d = mujoco.MjData(m)
+        self.d = prepared.take_data(self)
+        mujoco.mj_resetDataKeyframe(m, self.d, 0)
+        self.d.qpos[scene.arm.qpos_adr] = trajectory.start
+        self.d.ctrl[:9] = trajectory.start
+        # The geom the pads touch on the object: its cylinder, or the cylinder's capsule twin.
+        self.obj = prepared.pad_target
         arm = scene.arm
         self.qadr = arm.qpos_adr
         self.vadr = arm.dof_adr
@@ -90,7 +100,6 @@ class _Replay:
         self.pad_geoms = tuple(
             frozenset(g for g in range(m.ngeom) if m.geom_bodyid[g] == b) for b in pad_body_ids
         )
-        self.obj = scene.object_geom
         self.sample_steps = params.sample_steps
         self.ctrl = np.array(trajectory.start, dtype=np.float64)
         self.phase = REACH
@@ -123,9 +132,6 @@ class _Replay:
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._ctrl_view = self.d.ctrl[:9]
 
-        mujoco.mj_resetDataKeyframe(m, self.d, 0)
-        self.d.qpos[self.qadr] = trajectory.start
-        self.d.ctrl[:9] = trajectory.start
         mujoco.mj_forward(m, self.d)
 
     # -- stepping and recording -----------------------------------------------------------
@@ -261,7 +267,7 @@ class _Replay:
         bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
         speed = p.close_speed
         while d.time < t_end - 1e-9 and not touched.all():
-            touch, _, _ = self.pad_state()
+            touch = self.grip.touching()
             ctrl = self.ctrl.copy()
             line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
             width = math.sqrt(float(line.dot(line)))  # np.linalg.norm's sum, the same bits
@@ -279,7 +285,8 @@ class _Replay:
                 step = self._limited_step(
                     jac[:2][:, vadr], (u if k == 0 else -u) * speed * dt, here, idx
                 )
-                ctrl[idx] = np.clip(here + step, *bounds[k])
+                lo, hi = bounds[k]
+                ctrl[idx] = np.minimum(np.maximum(here + step, lo), hi)  # np.clip's bits
             self._set_ctrl(ctrl)
             self.run_steps(cs)
         # Squeeze: press each pad along the pad line with the grip force.
@@ -312,8 +319,12 @@ class _Replay:
         sits at a limit the step would pass are frozen and the rest re-solved."""
         lower, upper = self.lower[idx], self.upper[idx]
         damp = self._damp
-        # The first try moves every joint; most steps pass no limit and end there.
-        dq = j.T @ np.linalg.solve(j @ j.T + damp, dx)
+        # The first try moves every joint; most steps pass no limit and end there (the 2 x 2
+        # system solved in closed form).
+        (a, b), (c, e) = (j @ j.T + damp).tolist()
+        x, y = float(dx[0]), float(dx[1])
+        det = a * e - b * c
+        dq = j.T @ np.array([(e * x - b * y) / det, (a * y - c * x) / det])
         at_low, at_high = ctrl <= lower + 1e-9, ctrl >= upper - 1e-9
         if not ((at_low & (dq < 0)) | (at_high & (dq > 0))).any():
             return dq
@@ -437,22 +448,25 @@ class _Replay:
         arm = self.scene.arm
         idx = list(ARM_JOINTS)
 
-        def feature(q: NDArray[np.float64]) -> NDArray[np.float64]:
-            pts = arm.planar(q)
-            return np.array([*(0.5 * (pts.index_pad + pts.thumb_pad)), pts.hand_angle])
+        def features(qs: NDArray[np.float64]) -> NDArray[np.float64]:
+            """The grasp point (x, y) [m] and hand angle [rad] of each posture, (k, 3)."""
+            pts = arm.planar(qs)
+            return np.concatenate(
+                (0.5 * (pts.index_pad + pts.thumb_pad), pts.hand_angle[..., None]), axis=-1
+            )
 
-        want = feature(posture) + np.array([disp[0], disp[1], 0.0])
+        want = features(posture[None])[0] + np.array([disp[0], disp[1], 0.0])
         q = posture.copy()
+        steps = np.zeros((4, 9))
+        steps[[1, 2, 3], idx] = 1e-6
         for _ in range(20):
-            here = feature(q)
+            # The posture and its three forward-difference neighbours, in one batch.
+            f = features(q + steps)
+            here = f[0]
             err = want - here
             if np.linalg.norm(err) < 1e-9:
                 break
-            jac = np.zeros((3, 3))
-            for c, i in enumerate(idx):
-                dq = np.zeros(9)
-                dq[i] = 1e-6
-                jac[:, c] = (feature(q + dq) - here) / 1e-6
+            jac = ((f[1:] - here) / 1e-6).T
             q[idx] = np.clip(
                 q[idx] + np.linalg.lstsq(jac, err, rcond=None)[0], self.lower[idx], self.upper[idx]
             )
@@ -473,7 +487,10 @@ class _Replay:
             if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
         )
         start, geom, dist, force = log.contacts()
-        touch, pad_force = pad_contacts(start, geom, dist, force, self.obj, self._pad_of)
+        obj = self.scene.object_geom
+        for stand_in, real in self._recorded_as.items():
+            geom[geom == stand_in] = real  # the twin's contacts are the object's, ...
+        touch, pad_force = pad_contacts(start, geom, dist, force, obj, self._pad_of)
         contacts = ContactLog(start, geom, dist, force, self.geom_names)
         return Record(
             time=state[:, 0].copy(),
