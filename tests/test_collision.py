@@ -214,6 +214,7 @@ def test_broad_phase_answers_as_every_pair_would(fig11, obstacles: int) -> None:
     for q in postures:
         # (MuJoCo's second contact of a capsule pair may lie beyond the margin: capped.)
         got = min(checker.clearance(q), checker.margin)
+        checker.set_posture(q)  # (a posture asked about before answers from memory)
         mujoco.mj_kinematics(m, d)
         want = _exhaustive_clearance(m, d, checker.margin)
         assert got == pytest.approx(want, abs=1e-12)
@@ -280,3 +281,30 @@ def test_arm_goal_check_can_leave_the_object_to_the_hand(fig11) -> None:
     )
     other = CollisionChecker(blocked, grip_clearance=0.0)
     assert BodyClear(other, 0.0, with_object=False).evaluate(q[None, :])[0] > 0.0
+
+
+def test_the_clearance_gradient_skips_only_turns_that_cannot_change_it(fig11) -> None:
+    """:meth:`CollisionChecker.clearance_gradient` gives the plain forward differences of
+    the clearance, bit for bit, on random postures and on postures near the obstacle and
+    the object, and leaves some joints unasked (fewer MuJoCo queries)."""
+    scene, plan = fig11
+    fast, plain = CollisionChecker(scene), CollisionChecker(scene)
+    rng = np.random.default_rng(21)
+    postures = np.vstack(
+        [rng.uniform(scene.arm.lower, scene.arm.upper, size=(30, 9)), _near_postures(plan, 30)]
+    )
+    skipped = 0
+    for eps in (1e-4, 1e-3):
+        for q in postures:
+            calls = fast.calls
+            dist, grad = fast.clearance_gradient(q, eps)
+            want = np.empty(9)
+            base = plain.clearance(q.copy())
+            for j in range(9):
+                dq = q.copy()
+                dq[j] += eps
+                want[j] = (plain.clearance(dq) - base) / eps
+            assert dist == base
+            assert np.array_equal(grad, want)
+            skipped += 10 - (fast.calls - calls)
+    assert skipped > len(postures)

@@ -35,6 +35,10 @@ _CHAIN_SITES = ("index_tip", "thumb_tip", INDEX_PAD_SITE, THUMB_PAD_SITE)
 #: Margin on every geom of the checker's model [m]: pairs closer than this are reported.
 DEFAULT_MARGIN = 0.012
 
+#: Most postures whose clearance a checker remembers (then it forgets them all and starts
+#: again): a whole via search asks about fewer.
+_MEMO_SIZE = 8192
+
 
 @dataclass(frozen=True)
 class Clearance:
@@ -111,9 +115,12 @@ class CollisionChecker:
         self._obstacle_flat = prep.obstacle_flat
         self._arm_bodies = prep.arm_bodies
         self._arm_sites = prep.arm_sites
+        self._moved = prep.moved
+        self._reach = scene.arm.distal_reach
         self.calls = 0
-        # The last answers of clearance and displacement, by their postures' bytes.
-        self._last_clearance: tuple[bytes, float] = (b"", 0.0)
+        # The answers of clearance by their postures' bytes (MuJoCo's answer for a posture
+        # never changes: the object stays at its place), the last one of displacement.
+        self._memo: dict[bytes, float] = {}
         self._last_displacement: tuple[bytes, float] = (b"", 0.0)
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
@@ -166,17 +173,58 @@ class CollisionChecker:
         The fast path of the movement checks: the model's collision bits already drop the
         pairs that do not count, so the value is the smallest contact distance.
         """
-        # The posture last asked about answers from memory (the via search asks about the
-        # moment that failed again, to push the via away from it).
+        # A posture asked about before answers from memory (the via search asks about the
+        # moment that failed again, to push the via away from it, and the movement's moments
+        # once more for its smallest distance).
         key = np.asarray(posture, dtype=np.float64).tobytes()
-        if key == self._last_clearance[0]:
-            return self._last_clearance[1]
+        value = self._memo.get(key)
+        if value is not None:
+            return value
         d = self._collide(posture)
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
         value = min(d.contact.dist.tolist()) if d.ncon else self.margin
-        self._last_clearance = (key, value)
+        if len(self._memo) >= _MEMO_SIZE:
+            self._memo.clear()
+        self._memo[key] = value
         return value
+
+    def clearance_gradient(
+        self, posture: NDArray[np.float64], eps: float
+    ) -> tuple[float, NDArray[np.float64]]:
+        """:meth:`clearance` at ``posture`` and its forward differences along each joint,
+        ``(clearance(posture + eps e_j) - clearance(posture)) / eps`` [m/rad], shape (9,).
+
+        A joint whose turn by ``eps`` cannot change the smallest distance is not asked
+        about (its difference is exactly 0): every contact with a geom that the turn moves
+        is farther than the smallest distance by more than the turn can move any point
+        (``eps`` times the joint's distal reach, twice over), and so is the margin beyond
+        which MuJoCo reports no pair; the smallest distance then belongs to a pair that
+        does not move, whose distance MuJoCo computes from the same numbers again.
+        """
+        q = np.asarray(posture, dtype=np.float64)
+        d = self._collide(q)
+        if not d.ncon:
+            dist = self.margin
+            near = np.zeros(0)
+            moved_pairs = np.zeros((len(q), 0), dtype=bool)
+        else:
+            contact = d.contact
+            near = contact.dist.copy()
+            dist = min(near.tolist())
+            geom = contact.geom
+            moved_pairs = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]
+        self._memo.setdefault(q.tobytes(), dist)
+        limit = dist + 2.0 * abs(eps) * self._reach + 1e-9  # (9,)
+        grad = np.empty(len(q))
+        for j in range(len(q)):
+            if limit[j] < self.margin and bool((near[moved_pairs[j]] > limit[j]).all()):
+                grad[j] = 0.0
+                continue
+            dq = q.copy()
+            dq[j] += eps
+            grad[j] = (self.clearance(dq) - dist) / eps
+        return dist, grad
 
     def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures
@@ -270,6 +318,7 @@ class _Prepared:
     obstacle_flat: NDArray[np.bool_]
     arm_bodies: NDArray[np.int64]
     arm_sites: NDArray[np.int64]
+    moved: NDArray[np.bool_]
     spare: list[tuple[mujoco.MjData, mujoco.MjData]] = field(default_factory=list)
 
 
@@ -365,6 +414,18 @@ def _prepare(
     # The chain's points beyond its joints: the tips and the pads (not the grasp site,
     # a tool point in front of the palm).
     arm_sites = np.array([m.site(n).id for n in _CHAIN_SITES])
+    # The geoms that each of the arm's joints (Table 1 order) carries: those of its body and
+    # of every body beyond it.
+    qpos_adr = list(scene.arm.qpos_adr)
+    joint_of = {int(m.jnt_qposadr[j]): j for j in range(m.njnt)}
+    moved = np.zeros((len(qpos_adr), ng), dtype=bool)
+    for row, adr in enumerate(qpos_adr):
+        root = int(m.jnt_bodyid[joint_of[int(adr)]])
+        for g in range(ng):
+            b = int(m.geom_bodyid[g])
+            while b > root:
+                b = int(m.body_parentid[b])
+            moved[row, g] = b == root
     return _Prepared(
         m,
         hm,
@@ -376,6 +437,7 @@ def _prepare(
         obstacle_flat,
         arm_bodies,
         arm_sites,
+        moved,
     )
 
 

@@ -894,13 +894,16 @@ def repelled_via(
             break
         i = clear.killer
         q = clear.moment(via, i)
-        distance = clear._distance
-        dist = distance(q)
-        grad = np.empty(len(q))
-        for j in range(len(q)):
-            dq = q.copy()
-            dq[j] += eps
-            grad[j] = (distance(dq) - dist) / eps
+        if clear.grip:
+            distance = clear._distance
+            dist = distance(q)
+            grad = np.empty(len(q))
+            for j in range(len(q)):
+                dq = q.copy()
+                dq[j] += eps
+                grad[j] = (distance(dq) - dist) / eps
+        else:  # the same numbers, without the turns that cannot change the distance
+            dist, grad = clear.checker.clearance_gradient(q, eps)
         norm2 = float(grad @ grad)
         weight = float(clear.via[i])
         if norm2 < 1e-12 or weight < 1e-3:
