@@ -546,6 +546,10 @@ class MovementClear(Requirement):
         self.moments_checked = 0
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
+        # The last batch of candidates asked about, a copy, and its range bounds.
+        self._batch: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]] | None = (
+            None
+        )
         self._start_clearance = max(0.0, self._distance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -621,7 +625,7 @@ class MovementClear(Requirement):
             self._orders[self.killer] = order
         return order
 
-    def violation(self, via: NDArray[np.float64]) -> float:
+    def violation(self, via: NDArray[np.float64], surely_inside: bool = False) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
         The moments are checked from the one that failed last, then coarse to fine; the first
@@ -636,27 +640,28 @@ class MovementClear(Requirement):
         Each moment's verdict on a via (clear, or its value) is kept: the via asked about
         again, from whichever moment failed last, asks MuJoCo only about moments not yet
         examined for it, and gets the same answer as if it asked about them all again.
+        ``surely_inside``: the caller already knows (:meth:`_surely_inside`) that the
+        movement keeps within the joint ranges.
         """
         known = self._known.get(key := np.asarray(via, dtype=np.float64).tobytes())
         if known is None:
             known = {}
             if len(self._known) < _KNOWN_VIAS:
                 self._known[key] = known
-        path: NDArray[np.float64] | None = None
         outside = known.get(-1)
         if outside is None:
-            path = self.postures(via)
-            outside = known[-1] = self._outside(via, path)
+            outside = known[-1] = self._outside(via, surely_inside)
         if outside:
             self.moments_checked += 1
             return outside
         order = self._order()
+        offset: NDArray[np.float64] | None = None
         for n, i in enumerate(order, start=1):
             value = known.get(i)
             if value is None:
-                if path is None:
-                    path = self.postures(via)
-                value = known[i] = self._moment_shortfall(via, path, i)
+                if offset is None:
+                    offset = via - self.start
+                value = known[i] = self._moment_shortfall(via, offset, i)
             if value:
                 self.killer = i
                 self.moments_checked += n
@@ -664,9 +669,22 @@ class MovementClear(Requirement):
         self.moments_checked += len(order)
         return 0.0
 
-    def _outside(self, via: NDArray[np.float64], path: NDArray[np.float64]) -> float:
-        """0 when every moment ``path`` (g, 9) of the movement through ``via`` lies within the
-        joint ranges, else 1 mm plus how far past a limit the body would be carried [m]."""
+    def _surely_inside(self, vias: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """For each via of ``vias`` (n, 9), whether its movement's moments lie within the
+        joint ranges for certain (:meth:`_outside`'s bound, row by row), shape (n,)."""
+        offset = vias - self.start
+        high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
+        low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
+        return np.asarray(
+            np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
+            <= 1e-9 - 1e-12
+        )
+
+    def _outside(self, via: NDArray[np.float64], surely_inside: bool = False) -> float:
+        """0 when every moment of the movement through ``via`` lies within the joint ranges,
+        else 1 mm plus how far past a limit the body would be carried [m]."""
+        if surely_inside:
+            return 0.0
         offset = via - self.start
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
@@ -675,6 +693,7 @@ class MovementClear(Requirement):
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
         if (
             max((high - self.upper).max(), (self.lower - low).max()) > 1e-9 - 1e-12
+            and (path := self.postures(via)) is not None
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
         ):
@@ -682,15 +701,16 @@ class MovementClear(Requirement):
         return 0.0
 
     def _moment_shortfall(
-        self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
+        self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
     ) -> float:
-        """0 when moment ``i`` of the movement through ``via`` (moments ``path``, (g, 9))
-        keeps its required clearance, else the shortfall plus 1 mm [m]."""
+        """0 when moment ``i`` of the movement through ``via`` (``offset`` = via - start)
+        keeps its required clearance, else the shortfall plus 1 mm [m].  (Each moment computed as
+        :meth:`postures` computes its row: the same numbers.)"""
         clearance, reach = self._distance, self.reach
-        q = path[i]
+        q = self._main_part[i] + offset * self.via[i]
         dist = clearance(q)
         if dist >= 0.0:
-            prev = path[i - 1] if i else self.start
+            prev = self._main_part[i - 1] + offset * self.via[i - 1] if i else self.start
             if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
                 return 0.0
             need = self.exact_clearance(prev, q)
@@ -722,7 +742,14 @@ class MovementClear(Requirement):
         return np.array([self.violation(v) for v in postures])
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
-        return self.violation(postures[index])
+        # The range bound of every candidate at once, the first time a batch is asked
+        # about (kept with a copy of the batch: a row counts only while it is unchanged).
+        batch = self._batch
+        if batch is None or batch[0] is not postures or batch[1].shape != postures.shape:
+            batch = self._batch = (postures, postures.copy(), self._surely_inside(postures))
+        via = postures[index]
+        inside = bool(batch[2][index]) and np.array_equal(batch[1][index], via)
+        return self.violation(via, inside)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
