@@ -122,10 +122,15 @@ class CollisionChecker:
         # never changes: the object stays at its place), the last one of displacement.
         self._memo: dict[bytes, float] = {}
         self._last_displacement: tuple[bytes, float] = (b"", 0.0)
+        # The chain's points (joints, tips, pads) at postures asked about by displacement.
+        self._points: dict[bytes, NDArray[np.float64]] = {}
+        # (Views of the scratch data's arrays, made once.)
+        self._qpos, self._xpos = self.data.qpos, self.data.xpos
+        self._site_xpos = self.data.site_xpos
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` (the object stays at its place on the table)."""
-        self.data.qpos[self.qpos_adr] = posture
+        self._qpos[self.qpos_adr] = posture
 
     def _collide(self, posture: NDArray[np.float64]) -> mujoco.MjData:
         """:meth:`set_posture`, then MuJoCo's kinematics and collision pass; the scratch data."""
@@ -204,23 +209,23 @@ class CollisionChecker:
         """
         q = np.asarray(posture, dtype=np.float64)
         d = self._collide(q)
-        if not d.ncon:
-            dist = self.margin
-            near = np.zeros(0)
-            moved_pairs = np.zeros((len(q), 0), dtype=bool)
-        else:
+        # How far past the smallest distance each joint's turn may reach.
+        limit = 2.0 * abs(eps) * self._reach + 1e-9  # (9,)
+        if d.ncon:
             contact = d.contact
-            near = contact.dist.copy()
+            near = contact.dist
             dist = min(near.tolist())
+            limit += dist
             geom = contact.geom
-            moved_pairs = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]
+            moved = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]  # (9, ncon)
+            close = (moved & (near <= limit[:, None])).any(axis=1)
+            skip = ~close & (limit < self.margin)
+        else:
+            dist = self.margin
+            skip = np.zeros(len(q), dtype=bool)
         self._memo.setdefault(q.tobytes(), dist)
-        limit = dist + 2.0 * abs(eps) * self._reach + 1e-9  # (9,)
-        grad = np.empty(len(q))
-        for j in range(len(q)):
-            if limit[j] < self.margin and bool((near[moved_pairs[j]] > limit[j]).all()):
-                grad[j] = 0.0
-                continue
+        grad = np.zeros(len(q))
+        for j in np.flatnonzero(~skip).tolist():
             dq = q.copy()
             dq[j] += eps
             grad[j] = (self.clearance(dq) - dist) / eps
@@ -229,19 +234,30 @@ class CollisionChecker:
     def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures
         ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query)."""
-        key = np.asarray(a, dtype=np.float64).tobytes() + np.asarray(b, dtype=np.float64).tobytes()
+        ka = np.asarray(a, dtype=np.float64).tobytes()
+        kb = np.asarray(b, dtype=np.float64).tobytes()
+        key = ka + kb
         if key == self._last_displacement[0]:
             return self._last_displacement[1]
-        m, d = self.model, self.data
-        d.qpos[self.qpos_adr] = a
-        mujoco.mj_kinematics(m, d)
-        pa = np.concatenate((d.xpos[self._arm_bodies], d.site_xpos[self._arm_sites]))
-        d.qpos[self.qpos_adr] = b
-        mujoco.mj_kinematics(m, d)
-        pb = np.concatenate((d.xpos[self._arm_bodies], d.site_xpos[self._arm_sites]))
+        pa, pb = self._chain_points(a, ka), self._chain_points(b, kb)
         value = float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
         self._last_displacement = (key, value)
         return value
+
+    def _chain_points(self, posture: NDArray[np.float64], key: bytes) -> NDArray[np.float64]:
+        """The chain's joints, tips and pads at ``posture`` (bytes ``key``) [m], (n, 3): from
+        MuJoCo's kinematics, or remembered from the last time."""
+        points = self._points.get(key)
+        if points is None:
+            self._qpos[self.qpos_adr] = posture
+            mujoco.mj_kinematics(self.model, self.data)
+            points = np.concatenate(
+                (self._xpos[self._arm_bodies], self._site_xpos[self._arm_sites])
+            )
+            if len(self._points) >= _MEMO_SIZE:
+                self._points.clear()
+            self._points[key] = points
+        return points
 
     def closest(self, posture: NDArray[np.float64]) -> tuple[float, tuple[str, str]]:
         """Smallest geometric distance (as :meth:`clearance`) and the names of the two geoms

@@ -655,13 +655,13 @@ class MovementClear(Requirement):
             self.moments_checked += 1
             return outside
         order = self._order()
-        offset: NDArray[np.float64] | None = None
+        path: NDArray[np.float64] | None = None
         for n, i in enumerate(order, start=1):
             value = known.get(i)
             if value is None:
-                if offset is None:
-                    offset = via - self.start
-                value = known[i] = self._moment_shortfall(via, offset, i)
+                if path is None:
+                    path = self.postures(via)
+                value = known[i] = self._moment_shortfall(via, path, i)
             if value:
                 self.killer = i
                 self.moments_checked += n
@@ -701,16 +701,15 @@ class MovementClear(Requirement):
         return 0.0
 
     def _moment_shortfall(
-        self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
+        self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
     ) -> float:
-        """0 when moment ``i`` of the movement through ``via`` (``offset`` = via - start)
-        keeps its required clearance, else the shortfall plus 1 mm [m].  (Each moment computed as
-        :meth:`postures` computes its row: the same numbers.)"""
+        """0 when moment ``i`` of the movement through ``via`` (moments ``path``, (g, 9))
+        keeps its required clearance, else the shortfall plus 1 mm [m]."""
         clearance, reach = self._distance, self.reach
-        q = self._main_part[i] + offset * self.via[i]
+        q = path[i]
         dist = clearance(q)
         if dist >= 0.0:
-            prev = self._main_part[i - 1] + offset * self.via[i - 1] if i else self.start
+            prev = path[i - 1] if i else self.start
             if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
                 return 0.0
             need = self.exact_clearance(prev, q)
