@@ -547,9 +547,16 @@ class MovementClear(Requirement):
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
         # The last batch of candidates asked about, a copy, and its range bounds.
-        self._batch: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]] | None = (
-            None
-        )
+        self._batch: (
+            tuple[
+                NDArray[np.float64],
+                NDArray[np.float64],
+                NDArray[np.bool_],
+                NDArray[np.int64],
+                NDArray[np.float64],
+            ]
+            | None
+        ) = None
         self._start_clearance = max(0.0, self._distance(self.start))
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -625,7 +632,7 @@ class MovementClear(Requirement):
             self._orders[self.killer] = order
         return order
 
-    def violation(self, via: NDArray[np.float64], surely_inside: bool = False) -> float:
+    def violation(self, via: NDArray[np.float64], outside: float | None = None) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
         The moments are checked from the one that failed last, then coarse to fine; the first
@@ -640,20 +647,20 @@ class MovementClear(Requirement):
         Each moment's verdict on a via (clear, or its value) is kept: the via asked about
         again, from whichever moment failed last, asks MuJoCo only about moments not yet
         examined for it, and gets the same answer as if it asked about them all again.
-        ``surely_inside``: the caller already knows (:meth:`_surely_inside`) that the
-        movement keeps within the joint ranges.
+        ``outside``: :meth:`_outside`'s value for ``via`` where the caller already knows it
+        (:meth:`_batch_ranges`).
         """
         known = self._known.get(key := np.asarray(via, dtype=np.float64).tobytes())
         if known is None:
             known = {}
             if len(self._known) < _KNOWN_VIAS:
                 self._known[key] = known
-        outside = known.get(-1)
-        if outside is None:
-            outside = known[-1] = self._outside(via, surely_inside)
-        if outside:
+        known_outside = known.get(-1)
+        if known_outside is None:
+            known_outside = known[-1] = self._outside(via) if outside is None else outside
+        if known_outside:
             self.moments_checked += 1
-            return outside
+            return known_outside
         order = self._order()
         path: NDArray[np.float64] | None = None
         for n, i in enumerate(order, start=1):
@@ -669,22 +676,35 @@ class MovementClear(Requirement):
         self.moments_checked += len(order)
         return 0.0
 
-    def _surely_inside(self, vias: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """For each via of ``vias`` (n, 9), whether its movement's moments lie within the
-        joint ranges for certain (:meth:`_outside`'s bound, row by row), shape (n,)."""
+    def _batch_ranges(
+        self, vias: NDArray[np.float64]
+    ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64]]:
+        """:meth:`_outside`'s work for every via of ``vias`` (n, 9) at once, row by row the
+        same numbers: whether the bound keeps the movement within the ranges for certain
+        (n,); for the rest, their row in the third array (else -1), (n,); and how far each
+        joint's moments pass its limits at most [rad], (rows, 9)."""
         offset = vias - self.start
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
-        return np.asarray(
+        inside = np.asarray(
             np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
             <= 1e-9 - 1e-12
         )
+        unsure = np.flatnonzero(~inside)
+        rows = np.full(len(vias), -1, dtype=np.int64)
+        rows[unsure] = np.arange(len(unsure))
+        beyond = np.empty((len(unsure), vias.shape[1]))
+        for begin in range(0, len(unsure), 128):  # (the moments of 128 vias at a time)
+            part = offset[unsure[begin : begin + 128]]
+            path = self._main_part[None, :, :] + part[:, None, :] * self.via[None, :, None]
+            beyond[begin : begin + len(part)] = np.maximum(
+                path - self.upper, self.lower - path
+            ).max(axis=1)
+        return inside, rows, beyond
 
-    def _outside(self, via: NDArray[np.float64], surely_inside: bool = False) -> float:
+    def _outside(self, via: NDArray[np.float64]) -> float:
         """0 when every moment of the movement through ``via`` lies within the joint ranges,
         else 1 mm plus how far past a limit the body would be carried [m]."""
-        if surely_inside:
-            return 0.0
         offset = via - self.start
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
@@ -697,8 +717,13 @@ class MovementClear(Requirement):
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
         ):
-            return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
+            return self._carried(outside)
         return 0.0
+
+    def _carried(self, outside: NDArray[np.float64]) -> float:
+        """1 mm plus how far the body is carried past the limits by joints that pass them by
+        ``outside`` [rad], (9,) [m]."""
+        return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
 
     def _moment_shortfall(
         self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
@@ -745,10 +770,15 @@ class MovementClear(Requirement):
         # about (kept with a copy of the batch: a row counts only while it is unchanged).
         batch = self._batch
         if batch is None or batch[0] is not postures or batch[1].shape != postures.shape:
-            batch = self._batch = (postures, postures.copy(), self._surely_inside(postures))
+            kept = postures.copy()
+            batch = self._batch = (postures, kept, *self._batch_ranges(kept))
         via = postures[index]
-        inside = bool(batch[2][index]) and np.array_equal(batch[1][index], via)
-        return self.violation(via, inside)
+        if not np.array_equal(batch[1][index], via):
+            return self.violation(via)
+        if batch[2][index]:
+            return self.violation(via, 0.0)
+        beyond = batch[4][batch[3][index]]
+        return self.violation(via, self._carried(beyond) if beyond.max() > 1e-9 else 0.0)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
