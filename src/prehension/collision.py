@@ -434,14 +434,11 @@ def _prepare(
     # of every body beyond it.
     qpos_adr = list(scene.arm.qpos_adr)
     joint_of = {int(m.jnt_qposadr[j]): j for j in range(m.njnt)}
-    moved = np.zeros((len(qpos_adr), ng), dtype=bool)
-    for row, adr in enumerate(qpos_adr):
-        root = int(m.jnt_bodyid[joint_of[int(adr)]])
-        for g in range(ng):
-            b = int(m.geom_bodyid[g])
-            while b > root:
-                b = int(m.body_parentid[b])
-            moved[row, g] = b == root
+    beyond = np.eye(m.nbody, dtype=bool)  # beyond[b, a]: body b is a or lies beyond it
+    for b in range(1, m.nbody):  # (a parent's id is smaller than its children's)
+        beyond[b] |= beyond[int(m.body_parentid[b])]
+    roots = [int(m.jnt_bodyid[joint_of[int(adr)]]) for adr in qpos_adr]
+    moved = np.ascontiguousarray(beyond[m.geom_bodyid][:, roots].T)
     return _Prepared(
         m,
         hm,
