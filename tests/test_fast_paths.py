@@ -658,3 +658,37 @@ def test_the_lazy_order_is_the_lexicographic_sort() -> None:
         assert list(lex_order(cols)) == want
         walk = lex_order(cols)  # a walk that stops early gets the same first entries
         assert [next(walk) for _ in range(min(n, 70))] == want[:70]
+
+
+def test_a_batch_of_vias_is_checked_against_the_ranges_as_each_alone(fig11) -> None:
+    """``MovementClear.evaluate_at`` checks the joint ranges of its whole batch at once: the
+    same value as a fresh check of each via alone, bit for bit, for vias whose movements stay
+    within the ranges, pass them or come within rounding of them; a row changed after the
+    batch was seen is checked alone."""
+    scene, plan = fig11
+    arm = scene.arm
+    p = PlannerParams()
+    checker = CollisionChecker(scene)
+
+    def fresh() -> MovementClear:
+        return MovementClear(checker, arm, scene.start, plan.goal, 100, p.moment_clearance, 3)
+
+    rng = np.random.default_rng(4)
+    vias = np.vstack(
+        [
+            np.clip(plan.via + rng.normal(0.0, 0.05, (40, 9)), arm.lower, arm.upper),
+            rng.uniform(arm.lower, arm.upper, (40, 9)),  # many of them pass a limit
+            np.repeat(plan.via[None, :], 9, axis=0),
+        ]
+    )
+    vias[-9:][np.arange(9), np.arange(9)] = arm.upper  # at a limit exactly
+    kept, outside = fresh(), 0
+    for t, i in enumerate(rng.permutation(len(vias)).tolist()):
+        if t == 60:
+            vias[i] = plan.via  # changed after the batch was seen
+        one = fresh()
+        one.killer = kept.killer
+        value = kept.evaluate_at(vias, i)
+        assert value == one.violation(vias[i].copy()) and kept.killer == one.killer
+        outside += one._outside(vias[i]) > 0.0
+    assert 10 < outside < len(vias) - 10
