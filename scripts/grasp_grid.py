@@ -13,9 +13,11 @@ counts as a success when the plan is feasible and the replay meets every physica
 U-shaped meshes anywhere within reach, 0-3 obstacles of every kind near the path and beside
 the object, random clear start postures).  An oracle (OMPL RRTConnect from the start to each
 of the hierarchy's best three goals counted from the start and its best three counted from
-the resting posture, and to two grasps sampled without the hierarchy, 1 s each) tells
-solvable scenes from ones with no clear goal or path; a
-scene the planner itself grasps in physics counts as solvable too (its plan is a witness).
+the resting posture, and to two grasps sampled without the hierarchy, each search ending
+after ``prehension.clutter.ORACLE_CHECKS`` validity checks and seeded from the scene's seed,
+so the verdicts are the same on any machine under any load) tells solvable scenes from ones
+with no clear goal or path; a scene the planner itself grasps in physics counts as solvable
+too (its plan is a witness).
 Success is reported among the solvable scenes and among all; every failure carries a named
 reason.
 """
@@ -143,6 +145,7 @@ def run_clutter(
         found = oracle(scene, goals, np.random.default_rng(seed + i))
         row["oracle_solvable"] = found.solvable
         row["oracle_reason"] = found.reason
+        row["oracle_checks"] = found.validity_checks
         row["solvable"] = found.solvable or bool(row["ok"])
         row["reason"] = reason
         row["wall_s"] = time.perf_counter() - t0

@@ -53,6 +53,35 @@ def test_oracle_tells_a_solvable_scene_from_one_without_a_goal() -> None:
     assert oracle(boxed, none, np.random.default_rng(0)).reason == "no clear goal"
 
 
+def test_oracle_verdicts_repeat_whatever_ran_before(tmp_path: Path) -> None:
+    # The oracle's verdict is bounded by validity checks and seeded from the scene's seed:
+    # the same scenes give the same verdicts and the same check counts in reverse order,
+    # after other OMPL searches in the process, however loaded the machine is.
+    from prehension.baselines.rrtconnect import RRTConnect
+
+    scenes = clutter_scenes(6, np.random.default_rng(1), tmp_path)
+    goals = [
+        Planner(PlannerParams(), rng=np.random.default_rng(i)).candidate_goals(s, 2)
+        for i, s in enumerate(scenes)
+    ]
+
+    def verdicts(order: list[int], budget: int) -> dict[int, tuple[bool, int, int]]:
+        out = {}
+        for i in order:
+            found = oracle(scenes[i], goals[i], np.random.default_rng(10 + i), max_checks=budget)
+            out[i] = (found.solvable, found.goals, found.validity_checks)
+        return out
+
+    first = verdicts(list(range(6)), 3000)
+    RRTConnect(np.random.default_rng(99), solve_time=0.05).plan(scenes[0], goals[0][0])
+    again = verdicts(list(reversed(range(6))), 3000)
+    assert first == again
+    assert any(checks > 0 for _, _, checks in first.values())
+    # A budget too small to leave the start's neighbourhood finds nothing, and says so.
+    tight = oracle(scenes[0], goals[0][:1], np.random.default_rng(0), max_checks=1)
+    assert not tight.solvable and tight.reason in ("no path to any goal", "no clear goal")
+
+
 def test_grid_script_clutter_suite(tmp_path: Path) -> None:
     out_json = tmp_path / "c.json"
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}

@@ -6,7 +6,9 @@ reach over x -0.3..0.35 m, y 0.3..0.62 m; 0-3 obstacles of every kind (cylinders
 meshes), each either near the path from the hand to the object or beside the object; and a
 random start posture within the joint ranges, clear of everything.  :func:`oracle` tells a
 solvable scene from one with no clear goal or path: OMPL's RRTConnect from the start to each
-of the hierarchy's best few goals and to grasps found without it (:func:`sampled_goals`).
+of the hierarchy's best few goals and to grasps found without it (:func:`sampled_goals`),
+each search bounded by a count of validity checks and seeded from the scene's seed, so the
+solvable set is the same on every machine.
 """
 
 from __future__ import annotations
@@ -244,6 +246,12 @@ def sampled_goals(
     return out
 
 
+#: The oracle's search budget per goal [MuJoCo validity checks]: about what RRTConnect
+#: makes in 1 s on a two-core machine shared by several runs, as a count, so that the verdict
+#: does not depend on the machine or its load.
+ORACLE_CHECKS = 50_000
+
+
 @dataclass(frozen=True)
 class OracleResult:
     """What the oracle found for one scene.
@@ -252,46 +260,58 @@ class OracleResult:
         solvable: whether RRTConnect reached any of the goals.
         goals: how many of the hierarchy's goals it tried.
         reason: ``""``, ``"no clear goal"`` or ``"no path to any goal"``.
-        planning_s: its wall time [s].
+        planning_s: its wall time [s] (informative only: the verdict does not depend on it).
+        validity_checks: MuJoCo validity checks it made over all the goals tried.
     """
 
     solvable: bool
     goals: int
     reason: str
     planning_s: float
+    validity_checks: int = 0
 
 
 def oracle(
     scene: Scene,
     goals: list[NDArray[np.float64]],
     rng: np.random.Generator,
-    solve_time: float = 1.0,
+    max_checks: int = ORACLE_CHECKS,
 ) -> OracleResult:
     """RRTConnect (OMPL) from the scene's start to each of ``goals`` until one is reached.
+
+    Deterministic: each search ends after ``max_checks`` validity checks (not a wall time)
+    and reseeds OMPL's generators from ``rng`` (the deterministic mode of
+    :class:`~prehension.baselines.rrtconnect.RRTConnect`), so the same scene, goals and seed
+    give the same verdict on any machine under any load.
 
     Args:
         scene: the task.
         goals: the hierarchy's best goal postures [rad], each (9,)
             (:meth:`prehension.planner.Planner.candidate_goals`).
-        rng: seeds OMPL.
-        solve_time: longest search per goal [s].
+        rng: seeds OMPL, one seed drawn per goal tried (pass one made from the scene's seed).
+        max_checks: search budget per goal [validity checks], in [1, 10**8].
     """
     import time
 
     from prehension.baselines.rrtconnect import RRTConnect
 
+    v.integer("max_checks", max_checks, 1, 10**8)
     t0 = time.perf_counter()
     if not goals:
         return OracleResult(False, 0, "no clear goal", time.perf_counter() - t0)
-    rrt = RRTConnect(rng, solve_time=solve_time, simplify_time=0.05)
+    rrt = RRTConnect(rng, max_checks=max_checks)
+    checks = 0
     for i, goal in enumerate(goals, start=1):
-        if rrt.plan(scene, goal).feasible:
-            return OracleResult(True, i, "", time.perf_counter() - t0)
-    return OracleResult(False, len(goals), "no path to any goal", time.perf_counter() - t0)
+        plan = rrt.plan(scene, goal)
+        checks += int(plan.diagnostics["search_checks"])
+        if plan.feasible:
+            return OracleResult(True, i, "", time.perf_counter() - t0, checks)
+    return OracleResult(False, len(goals), "no path to any goal", time.perf_counter() - t0, checks)
 
 
 __all__ = [
     "OBJECT_REGION",
+    "ORACLE_CHECKS",
     "OracleResult",
     "clutter_scenes",
     "extrude",

@@ -11,6 +11,13 @@ along its joint-space arc by the minimum-jerk fraction
 Seeding: OMPL's random generator is process-wide and can be seeded only before its first
 use, so the first plan in a process seeds it from the caller's generator; later plans in the
 same process continue that stream.  A fresh process with the same seed repeats a sequence.
+
+Deterministic mode (``max_checks`` given): the search and the simplification end after a
+number of MuJoCo validity checks instead of a wall time, and each plan reseeds OMPL's seed
+generator from the caller's generator before it builds its planner, so every generator OMPL
+makes for that plan (the planner's, its state sampler's, the nearest-neighbour structure's,
+the simplifier's) follows from the seed: the same scene, goal and generator state give the
+same verdict and path on any machine under any load, whatever ran before in the process.
 """
 
 from __future__ import annotations
@@ -61,6 +68,10 @@ class RRTConnect(BaselinePlanner):
         movement_time: duration [time units].
         seconds_per_unit: [s] per time unit.
         samples: knots of the timed trajectory, in [3, 10000].
+        max_checks: ``None`` (default): the search runs for ``solve_time`` and the
+            simplification for ``simplify_time``.  Otherwise the deterministic mode (module
+            note): the search ends after this many validity checks, in [1, 10**8], and the
+            simplification after as many more; both times are then ignored.
     """
 
     name = "rrtconnect"
@@ -74,6 +85,7 @@ class RRTConnect(BaselinePlanner):
         movement_time: float = 100.0,
         seconds_per_unit: float = SECONDS_PER_UNIT,
         samples: int = 81,
+        max_checks: int | None = None,
     ) -> None:
         self.rng = rng
         self.solve_time = v.in_range("solve_time", solve_time, 0.0, 600.0, unit="s", low_open=True)
@@ -84,6 +96,9 @@ class RRTConnect(BaselinePlanner):
         self.movement_time = v.positive("movement_time", movement_time, unit="time units")
         self.seconds_per_unit = v.positive("seconds_per_unit", seconds_per_unit, unit="s")
         self.samples = v.integer("samples", samples, 3, 10_000)
+        self.max_checks = (
+            None if max_checks is None else v.integer("max_checks", max_checks, 1, 10**8)
+        )
 
     def plan(self, scene: Scene, goal: NDArray[np.float64] | None = None) -> BaselinePlan:
         """Plan a collision-free joint path from the scene's start to ``goal`` [rad], (9,)
@@ -99,7 +114,13 @@ class RRTConnect(BaselinePlanner):
             goal, goal_s, _ = goal_2001(scene, self.rng)
         goal = v.vector("goal", goal, 9)
         seed = int(self.rng.integers(1, 2**31 - 1))
-        if not _SEEDED:
+        if self.max_checks is not None:
+            # Reseeding after first use is allowed: OMPL logs an error and reseeds its seed
+            # generator; every generator made after this (this plan's) follows from the seed.
+            ou.setLogLevel(ou.LOG_NONE)
+            ou.RNG.setSeed(seed)
+            _SEEDED = True
+        elif not _SEEDED:
             ou.RNG.setSeed(seed)
             _SEEDED = True
         ou.setLogLevel(ou.LOG_ERROR)
@@ -133,17 +154,27 @@ class RRTConnect(BaselinePlanner):
             end[i] = float(goal[i])
         ss.setStartAndGoalStates(start, end)
         ss.setPlanner(og.RRTConnect(si))
-        ss.solve(self.solve_time)
+        budget = self.max_checks
+        if budget is None:
+            ss.solve(self.solve_time)
+        else:
+            ss.solve(ob.PlannerTerminationCondition(lambda: calls[0] >= budget))
         exact = bool(ss.haveExactSolutionPath())
+        searched = calls[0]
         reason = ""
         if exact:
-            ss.simplifySolution(self.simplify_time)
+            if budget is None:
+                ss.simplifySolution(self.simplify_time)
+            else:
+                limit = searched + budget
+                ss.simplifySolution(ob.PlannerTerminationCondition(lambda: calls[0] >= limit))
             path = ss.getSolutionPath()
             states = path.getStates()
             pts = np.array([[s[i] for i in range(n)] for s in states], dtype=np.float64)
             pts[0], pts[-1] = q0, goal
         else:
-            reason = f"RRTConnect found no path within {self.solve_time:g} s"
+            within = f"{self.solve_time:g} s" if budget is None else f"{budget} validity checks"
+            reason = f"RRTConnect found no path within {within}"
             pts = np.vstack((q0, goal))
         traj = PathTrajectory.along_path(
             pts, self.movement_time, self.seconds_per_unit, samples=self.samples
@@ -161,6 +192,7 @@ class RRTConnect(BaselinePlanner):
             diagnostics={
                 "goal_s": goal_s,
                 "validity_checks": float(calls[0]),
+                "search_checks": float(searched),
                 "path_states": float(len(pts)),
             },
         )
