@@ -10,10 +10,10 @@ import pytest
 
 from prehension.clutter import extrude, hexagon, u_shape, write_mesh
 from prehension.errors import InvalidInputError
-from prehension.grasp_axes import antipodal_axes, box_section, grasp_options
+from prehension.grasp_axes import GraspOption, antipodal_axes, box_section, grasp_options
 from prehension.measures import physics_summary
 from prehension.planner import Planner, PlannerParams
-from prehension.scene import Box, Cylinder, Mesh, compose
+from prehension.scene import Box, Cylinder, Mesh, Scene, compose
 from prehension.simulate import replay
 
 
@@ -121,3 +121,48 @@ def test_round_mesh_taken_along_any_line(tmp_path: Path) -> None:
     assert axis.round
     (opt,) = grasp_options(scene.target)
     assert opt.direction is None
+
+
+def test_hand_judged_against_either_way_of_taking_an_asymmetric_section(
+    tmp_path: Path,
+) -> None:
+    # Constraint 5 lets either pad take either contact.  A box or a hexagon looks the same
+    # turned half a turn about its grasp point; a U does not, so the hand's check places the
+    # U both ways, and a grasp clear of the real U (pads the other way round) is no longer
+    # refused by constraint 1.
+    from prehension.clutter import clutter_scenes, sampled_goals
+    from prehension.collision import CollisionChecker
+    from prehension.grasp import HandClear
+
+    box = compose(Box(pos=(0.0, 0.45), size=(0.04, 0.06, 0.09), yaw=0.3))
+    hexa = compose(Mesh(write_mesh(tmp_path / "hex.stl", hexagon(0.025)), (0.0, 0.45), 1.0))
+    assert all(not o.either_way for s in (box, hexa) for o in grasp_options(s.target))
+    scene = clutter_scenes(26, np.random.default_rng(1), tmp_path)[25]
+    assert "u_" in scene.spec.target.describe()["path"]
+    options = grasp_options(scene.target)
+    assert options and all(o.either_way for o in options)
+    checker = CollisionChecker(scene)
+    turned_ways = 0
+    for goal in sampled_goals(scene, np.random.default_rng(25), count=4):
+        assert checker.min_distance(goal) >= 0.0005  # clear of the real U
+        for o in options:
+            if not bool(_on_axis(scene, o, goal)):
+                continue
+            one = HandClear(checker, scene.arm, o.object_axis, 0.0, o.offset)
+            both = HandClear(checker, scene.arm, o.object_axis, 0.0, o.offset, either_way=True)
+            miss_one, miss_both = (
+                float(one.evaluate(goal[None])[0]),
+                float(both.evaluate(goal[None])[0]),
+            )
+            assert miss_both <= miss_one
+            assert miss_both == 0.0
+            turned_ways += miss_one > 0.002
+    assert turned_ways  # some clear grasp has the pads the other way round
+
+
+def _on_axis(scene: Scene, option: GraspOption, goal: np.ndarray) -> bool:
+    """Whether ``goal`` puts the pads on ``option``'s grasp point along its axis."""
+    from prehension.grasp import GraspOnTarget
+
+    on = GraspOnTarget(scene.arm, option.centre, 0.002, option.direction)
+    return bool(on.evaluate(goal[None])[0] == 0.0)

@@ -158,7 +158,10 @@ class HandClear(Requirement):
     """Constraint 1: the hand at its goal neither overlaps itself nor the object.
 
     The object is placed between the pads (its grasp axis along the pad line), wherever the
-    start posture's arm holds the hand, so only the hand's shape matters.
+    start posture's arm holds the hand, so only the hand's shape matters.  Constraint 5 lets
+    either pad take either contact; for an object whose section differs turned half a turn
+    about the grasp point, ``either_way`` also places it turned so, and the hand is clear
+    when it is clear of either placement (the arm's body check then judges the real one).
 
     Args:
         checker: MuJoCo queries for the scene.
@@ -166,6 +169,7 @@ class HandClear(Requirement):
         object_axis: direction of the object's grasp width in its own frame [rad].
         clearance: distance the hand must keep [m] (negative: penetration allowed).
         offset: the grasp point in the object's frame (x, y) [m]; ``None`` is its origin.
+        either_way: judge the object placed both ways between the pads, the smaller miss.
     """
 
     name = "hand clear of object and itself"
@@ -178,10 +182,12 @@ class HandClear(Requirement):
         object_axis: float = 0.0,
         clearance: float = 0.0005,
         offset: NDArray[np.float64] | None = None,
+        either_way: bool = False,
     ) -> None:
         self.checker = checker
         self.arm = arm
         self.axis = object_axis
+        self.either_way = either_way
         self.clearance = clearance
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
         # The batch last asked about, how often, and its placements once computed for all.
@@ -207,7 +213,16 @@ class HandClear(Requirement):
         return xy, yaw
 
     def _distance(self, q: NDArray[np.float64], mid: NDArray[np.float64], yaw: float) -> float:
-        return max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
+        miss = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
+        if miss == 0.0 or not self.either_way:
+            return miss
+        # The other way: the object turned half a turn about the grasp point.
+        if self.offset is not None:
+            c, s = np.cos(yaw), np.sin(yaw)
+            ox, oy = self.offset
+            mid = mid + 2.0 * np.array([c * ox - s * oy, s * ox + c * oy])
+        turned = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw + np.pi))
+        return min(miss, turned)
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
         # The placement of this candidate alone, as within the whole batch; once a batch has

@@ -45,6 +45,10 @@ class GraspAxis:
         offset: ``centre`` minus the object's origin, in the object's own frame (x, y) [m].
         span: the range of neighbouring directions that are antipodal too [rad]; ``pi``
             for a round section, which the pads may take along any line.
+        symmetric: whether the section looks the same turned half a turn about ``centre``
+            (a box, a hexagon across its middle): then which pad takes which contact makes no
+            difference to the hand; otherwise the two ways differ (a U-shaped section, a
+            grasp off the middle).
     """
 
     direction: float
@@ -54,6 +58,7 @@ class GraspAxis:
     margin: float
     offset: NDArray[np.float64]
     span: float = 0.0
+    symmetric: bool = True
 
     @property
     def round(self) -> bool:
@@ -69,6 +74,7 @@ class GraspAxis:
             "contacts_m": self.contacts.tolist(),
             "friction_margin_deg": math.degrees(self.margin),
             "span_deg": math.degrees(self.span),
+            "symmetric": self.symmetric,
         }
 
 
@@ -241,10 +247,21 @@ def antipodal_axes(
                 float(margin[top, o]),
                 offset,
                 len(run) * math.pi / directions,
+                _half_turn_symmetric(pts, centre),
             )
         )
     axes.sort(key=lambda x: (round(x.width, 6), x.direction))
     return tuple(axes)
+
+
+def _half_turn_symmetric(
+    points: NDArray[np.float64], centre: NDArray[np.float64], tol: float = 1e-5
+) -> bool:
+    """Whether the section's boundary points (p, 2) [m], turned half a turn about ``centre``,
+    land on boundary points again, within ``tol`` [m]."""
+    turned = 2.0 * np.asarray(centre)[None, :] - points
+    gaps = np.linalg.norm(turned[:, None, :] - points[None, :, :], axis=-1).min(axis=1)
+    return bool(gaps.max() <= tol)
 
 
 class GraspOption(NamedTuple):
@@ -259,6 +276,10 @@ class GraspOption(NamedTuple):
         direction: world angle of the pad line that constraint 5 asks for [rad], modulo pi
             (``None``: any, a round object).
         axis: the grasp axis (``None`` for a cylinder).
+        either_way: constraint 5 lets either pad take either contact; where the section is
+            not half-turn symmetric about the grasp point the two ways place the object
+            differently against the hand, and constraint 1 accepts a hand clear of it
+            placed either way (``False``: the two ways are one, a cylinder or a box).
     """
 
     width: float
@@ -267,6 +288,7 @@ class GraspOption(NamedTuple):
     offset: NDArray[np.float64] | None
     direction: float | None
     axis: GraspAxis | None
+    either_way: bool = False
 
 
 def grasp_options(target: Target) -> list[GraspOption]:
@@ -283,6 +305,7 @@ def grasp_options(target: Target) -> list[GraspOption]:
             a.offset,
             None if a.round else a.direction,
             a,
+            not a.symmetric,
         )
         for a in target.axes
     ]

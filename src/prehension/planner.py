@@ -371,7 +371,14 @@ class Planner:
         # 1-3: the hand.
         hand = Hierarchy(
             [
-                HandClear(checker, arm, grasp.object_axis, p.goal_clearance, grasp.offset),
+                HandClear(
+                    checker,
+                    arm,
+                    grasp.object_axis,
+                    p.goal_clearance,
+                    grasp.offset,
+                    grasp.either_way,
+                ),
                 ApertureMatch(arm, grasp.width, *p.aperture_margin, p.rank_aperture),
                 TravelCost(FINGER_JOINTS, q0, k, p.instructed_time, "finger travel cost"),
             ]
