@@ -342,8 +342,9 @@ class Planner:
         step: NDArray[np.float64],
     ) -> list[_GoalFound]:
         """Constraints 1-6 for each way of taking the object, best first; if none grasps,
-        hand re-choice (:meth:`_other_hand`) for each in that order, the first that grasps
-        then first."""
+        hand re-choice (:meth:`_other_hand`) for each in that order, then for each the hand
+        the resting posture's hand would take (constraints 1-3 counted from its digits), the
+        first that grasps then first."""
         goals = rank_goals(
             [self._goal(scene, checker, q0, stored, step, gr) for gr in grasp_options(scene.target)]
         )
@@ -351,6 +352,15 @@ class Planner:
             return goals
         for i, g in enumerate(goals):
             again = self._other_hand(g, stored)
+            if again.ok:
+                return [again, *goals[:i], *goals[i + 1 :]]
+        for i, g in enumerate(goals):
+            # A start whose digits lead only to hands the arm cannot place (a hand shaped
+            # for a box's faces is rare among the stored ones): the hand of a grasp from
+            # rest, the arm still counted from the start.
+            again = self._goal(scene, checker, q0, stored, step, g.grasp, hand_from=scene.arm.home)
+            if not again.ok:
+                again = self._other_hand(again, stored)
             if again.ok:
                 return [again, *goals[:i], *goals[i + 1 :]]
         return goals
@@ -363,11 +373,17 @@ class Planner:
         stored: NDArray[np.float64],
         step: NDArray[np.float64],
         grasp: GraspOption,
+        hand_from: NDArray[np.float64] | None = None,
     ) -> _GoalFound:
-        """Constraints 1-6 for one way of taking the object: the hand's goal, then the arm's."""
+        """Constraints 1-6 for one way of taking the object: the hand's goal, then the arm's.
+        ``hand_from``: the posture whose digits the hand's subproblem counts its travel cost
+        from and retrieves around (default ``q0``'s)."""
         p = self.params
         arm = scene.arm
         k = np.asarray(p.expense)
+        hand_q0 = q0.copy()
+        if hand_from is not None:
+            hand_q0[list(FINGER_JOINTS)] = hand_from[list(FINGER_JOINTS)]
         # 1-3: the hand.
         hand = Hierarchy(
             [
@@ -380,10 +396,10 @@ class Planner:
                     grasp.either_way,
                 ),
                 ApertureMatch(arm, grasp.width, *p.aperture_margin, p.rank_aperture),
-                TravelCost(FINGER_JOINTS, q0, k, p.instructed_time, "finger travel cost"),
+                TravelCost(FINGER_JOINTS, hand_q0, k, p.instructed_time, "finger travel cost"),
             ]
         )
-        cands = np.repeat(q0[None, :], len(stored) + 1, axis=0)
+        cands = np.repeat(hand_q0[None, :], len(stored) + 1, axis=0)
         cands[1:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
 
         def hand_search(centre: Choice, retrieved: int = 0) -> SearchOutcome:
