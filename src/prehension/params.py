@@ -150,8 +150,10 @@ class PlannerParams:
         hand_retries: when no arm posture grasps the object with the chosen hand (constraints
             4-5 not met), try up to this many of the hand's next-best goals (stored finger
             postures brought to the aperture window's middle, accepted by constraints 1-3,
-            cheapest first), each with the whole circle of the arm's exact grasps; in [0,
-            100]; 0 is the article's hand-then-arm order with no return to the hand.
+            cheapest first), each with the whole circle of the arm's exact grasps; then, if
+            none grasps, the hand a grasp from the resting posture would take (constraints 1-3
+            counted from its digits, the arm still from the start); in [0, 100]; 0 is the
+            article's hand-then-arm order with no return to the hand.
         goal_obstacle_clearance: distance the body keeps at the goal from the obstacles [m],
             in [0, 0.02], where it exceeds ``goal_clearance`` (constraint 4): the digits
             close from the goal and the servos settle there, and a digit that closes onto an
