@@ -123,3 +123,26 @@ def test_stalled_hand_rounds_leave_a_wide_box_to_its_other_axis() -> None:
     assert plan.grasp_axis.width < 0.05
     # One round for the narrow axis, fewer than all for the wide one.
     assert 2 < len(calls) < 1 + PlannerParams().hand_rounds
+
+
+def test_digits_of_an_odd_start_give_way_to_the_hand_of_a_grasp_from_rest(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A deep box (3.8 by 7.8 cm) from a start whose digits lead only to hands the arm
+    cannot place, nor can any stored hand: hand re-choice ends with the hand a grasp from
+    rest would take, and the plan grasps in physics."""
+    from prehension.measures import physics_summary
+    from prehension.planner import Planner
+    from prehension.simulate import replay
+
+    scene = clutter_scenes(9, np.random.default_rng(1), tmp_path)[8]
+    assert scene.spec.target.describe()["shape"] == "box"
+    probe = Planner(PlannerParams(), rng=np.random.default_rng(9))
+    checker = probe.checker(scene)
+    stored = probe._ensure_memory(scene).array()
+    step = probe.params.grain * scene.arm.span
+    for option in grasp_options(scene.target):
+        from_start = probe._goal(scene, checker, scene.start, stored, step, option)
+        assert from_start.hand_out.choice.acceptable and not from_start.ok
+        assert not probe._other_hand(from_start, stored).ok
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(9)).plan(scene)
+    assert plan.feasible, plan.reason
+    assert physics_summary(replay(scene, plan.trajectory))["ok"]
