@@ -308,3 +308,30 @@ def test_the_clearance_gradient_skips_only_turns_that_cannot_change_it(fig11) ->
             assert np.array_equal(grad, want)
             skipped += 10 - (fast.calls - calls)
     assert skipped > len(postures)
+
+
+def test_pairs_are_reported_exactly_within_the_margin(fig11) -> None:
+    """MuJoCo reports a pair within the sum (MuJoCo 4) or the larger (MuJoCo 3) of its two
+    geoms' margins; the checker's model reports it exactly when closer than its margin, so
+    no clearance exceeds the margin and a wider checker sees the same near pairs."""
+    scene, plan = fig11
+    checker = CollisionChecker(scene)
+    wide = CollisionChecker(scene, margin=2.0 * checker.margin)
+    seen_beyond = 0
+    for q in _near_postures(plan, 300):
+        assert checker.clearance(q) <= checker.margin
+        d = checker._collide(q)
+        near = sorted(
+            (tuple(g), round(float(x), 12))
+            for g, x in zip(d.contact.geom, d.contact.dist, strict=True)
+        )
+        w = wide._collide(q)
+        wide_near = sorted(
+            (tuple(g), round(float(x), 12))
+            for g, x in zip(w.contact.geom, w.contact.dist, strict=True)
+            if x < checker.margin
+        )
+        seen_beyond += int(np.sum(w.contact.dist >= checker.margin))
+        assert all(x < checker.margin for _, x in near)
+        assert near == wide_near
+    assert seen_beyond > 0  # the wider checker did see pairs the narrow one leaves out

@@ -35,6 +35,13 @@ _CHAIN_SITES = ("index_tip", "thumb_tip", INDEX_PAD_SITE, THUMB_PAD_SITE)
 #: Margin on every geom of the checker's model [m]: pairs closer than this are reported.
 DEFAULT_MARGIN = 0.012
 
+#: Two spheres, each with a margin of 1 cm, 1.5 cm apart: which way MuJoCo combines the two
+#: geoms' margins of a pair (see :func:`_margin_share`).
+_MARGIN_PROBE = """<mujoco><worldbody>
+<geom type="sphere" size="0.1" margin="0.01"/>
+<body pos="0.215 0 0"><freejoint/><geom type="sphere" size="0.1" margin="0.01"/></body>
+</worldbody></mujoco>"""
+
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
 _MEMO_SIZE = 8192
@@ -65,7 +72,8 @@ class CollisionChecker:
 
     Args:
         scene: the composed task scene.
-        margin: geom margin of the checker's model copy [m].
+        margin: distance within which the checker's model copy reports a pair [m] (each geom
+            carries its share, :func:`_margin_share`).
         grip_clearance: extra distance that every part of the hand but the distal
             phalanges keeps from the object to grasp [m] (a precision grip), < ``margin``.
         capsules: represent each upright cylinder (object or obstacle) that spans the arm's
@@ -367,11 +375,26 @@ def _prepared(
     return found
 
 
+@functools.cache
+def _margin_share() -> float:
+    """The share of a pair's margin each of its geoms carries, so that MuJoCo reports a pair
+    exactly when it is closer than the checker's margin: MuJoCo 3 reports a pair within the
+    larger of its two geoms' margins (share 1), MuJoCo 4 within their sum (share 1/2).
+    Probed once on two spheres whose gap lies between the two readings."""
+    m = mujoco.MjModel.from_xml_string(_MARGIN_PROBE)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_collision(m, d)
+    return 0.5 if d.ncon else 1.0
+
+
 def _prepare(
     scene: Scene, margin: float, grip_clearance: float, capsules: bool, midphase: bool
 ) -> _Prepared:
     m = copy.deepcopy(scene.model)
-    m.geom_margin[:] = margin
+    # Every pair the checks count has two geoms of the checker's margin share, so MuJoCo
+    # reports it within ``margin`` whichever way its version combines them.
+    m.geom_margin[:] = margin * _margin_share()
     # Nothing the checks ask about involves the table (the arm lies above it; the object
     # rests on it), so it leaves the checker's model: half the cost of mj_collision.
     table = m.geom("table").id
