@@ -206,6 +206,7 @@ def test_every_reading_runs_and_changes_what_it_names(tmp_path: Path) -> None:
     assert {r["parameter"] for r in sweep} == {
         "via_until_clear",
         "via_descent",
+        "via_exchange",
         "shell_in_range",
         "via_shell_budget",
         "via_grain",

@@ -37,7 +37,7 @@ def test_descent_cuts_the_sampled_via_towards_the_start_and_keeps_it_clear() -> 
     sampled = Planner(PlannerParams.article(via_descent=False), rng=np.random.default_rng(0)).plan(
         scene
     )
-    planner = Planner(PlannerParams.article(), rng=np.random.default_rng(0))
+    planner = Planner(PlannerParams.article(via_exchange=False), rng=np.random.default_rng(0))
     cut = planner.plan(scene)
     assert sampled.feasible and cut.feasible
     # The same search up to the descent (the same goal), then cuts of the sampled via.
@@ -64,12 +64,49 @@ def test_the_planners_via_is_a_fixed_point_of_the_descent() -> None:
     best = h.select(plan.via[None, :], np.random.default_rng(1))
     assert best is not None and best.acceptable
     step = planner.params.via_lattice * scene.arm.span
-    again, n = cheapen_via(h, best, plan.start, range(9), step, np.random.default_rng(2))
-    # No cut of the planner's via is clear and cheaper: the descent returns it unchanged.
+    again, n = cheapen_via(
+        h, best, plan.start, range(9), step, np.random.default_rng(2), exchange=True
+    )
+    # No cut or trade of the planner's via is clear and cheaper: the descent returns it.
     assert np.array_equal(again.posture, plan.via)
     assert n > 0
+
+
+def test_trades_reach_a_cheaper_clear_via_than_cuts_alone() -> None:
+    """From the via that cuts alone leave (every cut collides or costs more), the trades
+    (a cut of one joint with a one-step move of another) find a clear via that is cheaper,
+    still on the lattice; where the cuts-only via already is the cheapest the descent keeps
+    it.  Over a few seeds the trades must pay at least once and never cost more."""
+    scene = _fig4()
+    cheaper = 0
+    for seed in range(4):
+        params = PlannerParams.article(via_exchange=False)
+        planner = Planner(params, rng=np.random.default_rng(seed))
+        plan = planner.plan(scene)
+        if not plan.feasible:
+            continue
+        h = _via_hierarchy(planner, scene, plan)
+        best = h.select(plan.via[None, :], np.random.default_rng(1))
+        assert best is not None and best.acceptable
+        step = planner.params.via_lattice * scene.arm.span
+        cut, _ = cheapen_via(h, best, plan.start, range(9), step, np.random.default_rng(2))
+        assert np.array_equal(cut.posture, plan.via)  # cuts alone: already at their end
+        traded, n = cheapen_via(
+            h, best, plan.start, range(9), step, np.random.default_rng(2), exchange=True
+        )
+        assert n > 0 and traded.acceptable
+        values = h.evaluate_all(np.vstack((traded.posture, plan.via)))
+        assert values[0, 0] == 0.0  # clear
+        assert values[0, 1] <= values[1, 1]
+        k = (traded.posture - plan.start) / step
+        off = (plan.via - plan.start) / step
+        assert np.allclose(k - off, np.round(k - off), atol=1e-6)  # on the via's lattice
+        cheaper += int(values[0, 1] < values[1, 1])
+    assert cheaper >= 1
 
 
 def test_physical_preset_keeps_the_sampled_via() -> None:
     assert not PlannerParams.physical().via_descent
     assert PlannerParams.article().via_descent
+    assert not PlannerParams.physical().via_exchange
+    assert PlannerParams.article().via_exchange

@@ -49,6 +49,7 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "hand_retries": 0,
     "goal_obstacle_clearance": 0.0,
     "via_descent": True,
+    "via_exchange": True,
 }
 
 
@@ -163,6 +164,11 @@ class PlannerParams:
             cheaper clear postures that the article's evaluation of every posture of each
             shell would rank first, and that the sampled shells (``via_shell_budget``) miss.
             ``False`` keeps the sampled via (the physical preset).
+        via_exchange: with ``via_descent``, the descent also trades offsets between joints:
+            a cut of one joint group combined with a one-step move of another, taken when the
+            movement stays clear and the back-and-forth gets cheaper (the full shells hold
+            these postures too; cuts alone stop below the sampled via).  No effect without
+            ``via_descent``.
     """
 
     grain: float = 0.01
@@ -199,6 +205,7 @@ class PlannerParams:
     hand_retries: int = 6
     goal_obstacle_clearance: float = 0.003
     via_descent: bool = False
+    via_exchange: bool = False
 
     def __post_init__(self) -> None:
         # At most 10,000 lattice steps a joint: finer lattices only cost memory and time.
@@ -249,6 +256,7 @@ class PlannerParams:
             "via_until_clear",
             "shell_in_range",
             "via_descent",
+            "via_exchange",
         ):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise v.InvalidInputError(

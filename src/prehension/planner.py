@@ -745,7 +745,9 @@ class Planner:
         shell_found = out.shell
         if p.via_descent and choice.acceptable:
             # The cheaper clear vias that full shells would hold (see prehension.via_descent).
-            choice, n_cut = cheapen_via(via_h, choice, q0, joints, step, self.rng, p.coupled)
+            choice, n_cut = cheapen_via(
+                via_h, choice, q0, joints, step, self.rng, p.coupled, p.via_exchange
+            )
             evaluated += n_cut
             if rounds == 1:  # found where the full search would have found it
                 cols = list(joints)

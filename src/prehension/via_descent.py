@@ -12,6 +12,14 @@ each joint group's offset from the start is cut to zero, or to half (whole latti
 the via stays on its lattice), and the best still-clear candidate by the via hierarchy is
 taken, until no cut is clear and cheaper.  ``PlannerParams.via_descent`` switches it on (the
 article preset); the physical preset keeps the sampled via.
+
+The full shells also hold postures that trade one joint's offset for another's: a cut of one
+joint group (to zero, by half or by one lattice step) together with a one-step move of another
+group, cheaper whenever the step moved costs less than the steps cut (a digit's step against
+an arm joint's, or the joint that clears the way more cheaply).  Cuts alone stop at the first
+posture whose every cut collides; with ``exchange`` (``PlannerParams.via_exchange``) the
+descent also ranks these trades, so that it reaches the cheaper clear vias that lie beside the
+sampled one rather than below it.
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ def cheapen_via(
     step: NDArray[np.float64],
     rng: np.random.Generator,
     coupled: bool = False,
+    exchange: bool = False,
 ) -> tuple[Choice, int]:
     """Cut the via's offsets from the start while the movement stays clear and gets cheaper.
 
@@ -47,6 +56,8 @@ def cheapen_via(
         step: the via lattice step of each joint [rad], shape (9,).
         rng: breaks ties in the selections.
         coupled: the coupled digit pairs move as one group.
+        exchange: also rank the trades: each cut (and a cut by one step) combined with a
+            one-step move, either way, of one other group.
 
     Returns:
         The cheapest clear via found (``best`` itself when no cut is clear and cheaper) and
@@ -63,10 +74,13 @@ def cheapen_via(
             if steps == 0:
                 continue
             sign = np.sign(via[j] - start[j])
-            for cut in sorted({steps, steps // 2} - {0}, reverse=True):
+            cuts = {steps, steps // 2, 1} if exchange else {steps, steps // 2}
+            for cut in sorted(cuts - {0}, reverse=True):
                 c = via.copy()
                 c[group] = via[group] - sign * cut * step[group]
                 cands.append(c)
+                if exchange:
+                    cands.extend(_trades(c, group, groups, step))
         if not cands:
             break
         batch = np.asarray(cands)
@@ -76,3 +90,22 @@ def cheapen_via(
             break
         best = better
     return best, evaluated
+
+
+def _trades(
+    via: NDArray[np.float64],
+    cut: Sequence[int],
+    groups: Sequence[Sequence[int]],
+    step: NDArray[np.float64],
+) -> list[NDArray[np.float64]]:
+    """``via`` (one group ``cut`` already) with one other group moved by one lattice step,
+    each way."""
+    out = []
+    for group in groups:
+        if list(group) == list(cut):
+            continue
+        for sign in (-1.0, 1.0):
+            c = via.copy()
+            c[group] = via[group] + sign * step[group]
+            out.append(c)
+    return out

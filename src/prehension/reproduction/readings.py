@@ -99,7 +99,8 @@ PRESET_READING = Reading(
     "the resting hand; misses of constraints 2 and 5 ranked; the via moves the digits; one "
     "planner per grain planning its 600 grasps in sequence; a movement not clear by the via "
     "deadline withheld and its via search continued, a shell at a time, until one is clear; "
-    "the clear via's offsets from the start cut while the movement stays clear",
+    "the clear via's offsets from the start cut, or traded between joints, while the movement "
+    "stays clear and gets cheaper",
     "see the rows below",
 )
 
@@ -181,6 +182,16 @@ READINGS: tuple[Reading, ...] = (
         "and the via constraints); the preset cuts a sampled clear via's offsets towards "
         "the start while the movement stays clear, postures the full shells hold",
         params={"via_descent": False},
+    ),
+    Reading(
+        "via-cuts-only",
+        "which posture of the via shells is taken",
+        "the sampled clear via's offsets cut towards the start only, no offset traded between "
+        "joints (`via_exchange` off)",
+        "the article keeps the cheapest clear posture of the full shells, which also hold the "
+        "postures beside the sampled via that trade one joint's offset for a cheaper one's; "
+        "the preset ranks those trades too",
+        params={"via_exchange": False},
     ),
     Reading(
         "via-stop-at-deadline",
