@@ -64,10 +64,11 @@ def test_the_planners_via_is_a_fixed_point_of_the_descent() -> None:
     best = h.select(plan.via[None, :], np.random.default_rng(1))
     assert best is not None and best.acceptable
     step = planner.params.via_lattice * scene.arm.span
+    exchange = planner.params.via_exchange
     again, n = cheapen_via(
-        h, best, plan.start, range(9), step, np.random.default_rng(2), exchange=True
+        h, best, plan.start, range(9), step, np.random.default_rng(2), exchange=exchange
     )
-    # No cut or trade of the planner's via is clear and cheaper: the descent returns it.
+    # No cut of the planner's via is clear and cheaper: the descent returns it.
     assert np.array_equal(again.posture, plan.via)
     assert n > 0
 
@@ -109,4 +110,5 @@ def test_physical_preset_keeps_the_sampled_via() -> None:
     assert not PlannerParams.physical().via_descent
     assert PlannerParams.article().via_descent
     assert not PlannerParams.physical().via_exchange
-    assert PlannerParams.article().via_exchange
+    assert not PlannerParams.article().via_exchange
+    assert PlannerParams.article(via_exchange=True).via_exchange

@@ -49,7 +49,6 @@ ARTICLE_SETTINGS: dict[str, object] = {
     "hand_retries": 0,
     "goal_obstacle_clearance": 0.0,
     "via_descent": True,
-    "via_exchange": True,
 }
 
 
@@ -168,7 +167,8 @@ class PlannerParams:
             a cut of one joint group combined with a one-step move of another, taken when the
             movement stays clear and the back-and-forth gets cheaper (the full shells hold
             these postures too; cuts alone stop below the sampled via).  No effect without
-            ``via_descent``.
+            ``via_descent``; off in both presets (it costs the article preset's runs about a
+            third more time), the readings row ``via-exchange`` switches it on.
     """
 
     grain: float = 0.01

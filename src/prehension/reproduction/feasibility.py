@@ -28,7 +28,7 @@ from prehension.reproduction.fits import _fmt
 SWEEPS: dict[str, tuple[Any, ...]] = {
     "via_until_clear": (True, False),
     "via_descent": (True, False),
-    "via_exchange": (True, False),
+    "via_exchange": (False, True),
     "shell_in_range": (True, False),
     "via_shell_budget": (64, 256, 1024),
     "via_grain": (None, 0.03, 0.05),
@@ -101,7 +101,7 @@ def via_lattice_markdown(data: dict[str, Any]) -> str:
         "shell, leaves most of these movements not clear. `via_descent`: a clear via's offsets "
         "from the start cut while the movement stays clear and gets cheaper (no: the sampled "
         "via as found). `via_exchange`: the descent also trades a cut of one joint's offset "
-        "for a one-step move of another while clear and cheaper (no: cuts alone). The "
+        "for a one-step move of another while clear and cheaper (no, the preset: cuts alone). The "
         "reversal columns give, over the clear Fig. 4 movements, the "
         "fraction in which the thumb's interphalangeal joint and the index finger's proximal "
         "joint reverse (the article: the index does, the thumb does not): with the sampled "

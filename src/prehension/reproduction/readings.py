@@ -99,8 +99,7 @@ PRESET_READING = Reading(
     "the resting hand; misses of constraints 2 and 5 ranked; the via moves the digits; one "
     "planner per grain planning its 600 grasps in sequence; a movement not clear by the via "
     "deadline withheld and its via search continued, a shell at a time, until one is clear; "
-    "the clear via's offsets from the start cut, or traded between joints, while the movement "
-    "stays clear and gets cheaper",
+    "the clear via's offsets from the start cut while the movement stays clear",
     "see the rows below",
 )
 
@@ -184,14 +183,15 @@ READINGS: tuple[Reading, ...] = (
         params={"via_descent": False},
     ),
     Reading(
-        "via-cuts-only",
+        "via-exchange",
         "which posture of the via shells is taken",
-        "the sampled clear via's offsets cut towards the start only, no offset traded between "
-        "joints (`via_exchange` off)",
+        "the sampled clear via's offsets cut towards the start or traded between joints (a "
+        "cut of one joint with a one-step move of another) while clear and cheaper "
+        "(`via_exchange`; the preset: cuts alone)",
         "the article keeps the cheapest clear posture of the full shells, which also hold the "
         "postures beside the sampled via that trade one joint's offset for a cheaper one's; "
-        "the preset ranks those trades too",
-        params={"via_exchange": False},
+        "the preset leaves the trades out for speed, as it samples 64 postures a via shell",
+        params={"via_exchange": True},
     ),
     Reading(
         "via-stop-at-deadline",
