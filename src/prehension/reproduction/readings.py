@@ -183,6 +183,17 @@ READINGS: tuple[Reading, ...] = (
         params={"via_descent": False},
     ),
     Reading(
+        "via-exchange",
+        "which posture of the via shells is taken",
+        "the sampled clear via's offsets cut towards the start or traded between joints (a "
+        "cut of one joint with a one-step move of another) while clear and cheaper "
+        "(`via_exchange`; the preset: cuts alone)",
+        "the article keeps the cheapest clear posture of the full shells, which also hold the "
+        "postures beside the sampled via that trade one joint's offset for a cheaper one's; "
+        "the preset leaves the trades out for speed, as it samples 64 postures a via shell",
+        params={"via_exchange": True},
+    ),
+    Reading(
         "via-stop-at-deadline",
         "what happens when no via makes the movement clear by the deadline",
         "the via search stops at the deadline and the plan is infeasible (shells sampled from "
