@@ -16,8 +16,9 @@ from prehension.grasp import ApertureMatch, HandClear, TravelCost
 from prehension.grasp_axes import grasp_options
 from prehension.memory import PostureMemory
 from prehension.model import FINGER_JOINTS
-from prehension.planner import PlannerParams
+from prehension.planner import Planner, PlannerParams
 from prehension.refine import other_hands, refine_hands
+from prehension.scene import Cylinder, compose
 
 
 @pytest.fixture(scope="module")
@@ -146,3 +147,19 @@ def test_digits_of_an_odd_start_give_way_to_the_hand_of_a_grasp_from_rest(tmp_pa
     plan = Planner(PlannerParams(), rng=np.random.default_rng(9)).plan(scene)
     assert plan.feasible, plan.reason
     assert physics_summary(replay(scene, plan.trajectory))["ok"]
+
+
+def test_a_start_with_resting_digits_does_not_search_the_resting_hand_again() -> None:
+    """The last hand re-choice takes the hand a grasp from rest would take; from a start whose
+    digits are the resting posture's that is the search already made, so it is skipped (a
+    start with the digits a little off the resting ones does run it)."""
+    target = Cylinder(pos=(0.0, 0.72), diameter=0.05)  # the grasp point is out of reach
+    at_rest = compose(target)
+    nudged = at_rest.arm.home.copy()
+    nudged[FINGER_JOINTS[0]] += 0.02
+    plans = [
+        Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+        for scene in (at_rest, compose(target, start=nudged))
+    ]
+    assert not any(p.feasible for p in plans)
+    assert plans[0].collision_queries < plans[1].collision_queries

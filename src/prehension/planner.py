@@ -354,6 +354,9 @@ class Planner:
             again = self._other_hand(g, stored)
             if again.ok:
                 return [again, *goals[:i], *goals[i + 1 :]]
+        fingers = list(FINGER_JOINTS)
+        if np.array_equal(q0[fingers], scene.arm.home[fingers]):
+            return goals  # the digits are the resting posture's: the same search again
         for i, g in enumerate(goals):
             # A start whose digits lead only to hands the arm cannot place (a hand shaped
             # for a box's faces is rare among the stored ones): the hand of a grasp from
