@@ -59,6 +59,7 @@ from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.scene import Scene
+from prehension.transport_shift import arm_shift
 
 
 class _Replay:
@@ -353,10 +354,22 @@ class _Replay:
         closer, no closer than it is now), asking MuJoCo's collision pass (geom margins
         widened on a copy) at five points along it; a displacement the joint limits keep the
         hand from making (short by more than 5 mm) is skipped; if none does, the one whose
-        closest approach is farthest.
+        closest approach is farthest.  Without obstacles: the first the joint limits let the
+        hand make (``disp`` itself where none does).
         """
         obstacles = np.asarray(self.scene.obstacle_geoms)
-        if not len(obstacles) or not np.any(disp):
+        if not np.any(disp):
+            return disp
+        if not len(obstacles):
+            # Nothing to hit: the first turn and length the joint limits let the hand make.
+            for scale in (1.0, 0.6, 0.3, 0.15):
+                for turn in np.radians([0, 45, -45, 90, -90, 135, -135, 180]):
+                    c, s_ = np.cos(turn), np.sin(turn)
+                    step = scale * np.array(
+                        [c * disp[0] - s_ * disp[1], s_ * disp[0] + c * disp[1]]
+                    )
+                    if arm_shift(self.scene.arm, self.ctrl, step)[1] <= 0.005:
+                        return step
             return disp
         m = copy.copy(self.m)
         m.geom_margin[:] = 0.01
@@ -444,33 +457,8 @@ class _Replay:
         self, posture: NDArray[np.float64], disp: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Shoulder, elbow, wrist angles that move the grasp point by ``disp`` [m], same hand
-        orientation (Newton steps on the planar kinematics, clipped to the limits)."""
-        arm = self.scene.arm
-        idx = list(ARM_JOINTS)
-
-        def features(qs: NDArray[np.float64]) -> NDArray[np.float64]:
-            """The grasp point (x, y) [m] and hand angle [rad] of each posture, (k, 3)."""
-            pts = arm.planar(qs)
-            return np.concatenate(
-                (0.5 * (pts.index_pad + pts.thumb_pad), pts.hand_angle[..., None]), axis=-1
-            )
-
-        want = features(posture[None])[0] + np.array([disp[0], disp[1], 0.0])
-        q = posture.copy()
-        steps = np.zeros((4, 9))
-        steps[[1, 2, 3], idx] = 1e-6
-        for _ in range(20):
-            # The posture and its three forward-difference neighbours, in one batch.
-            f = features(q + steps)
-            here = f[0]
-            err = want - here
-            if np.linalg.norm(err) < 1e-9:
-                break
-            jac = ((f[1:] - here) / 1e-6).T
-            q[idx] = np.clip(
-                q[idx] + np.linalg.lstsq(jac, err, rcond=None)[0], self.lower[idx], self.upper[idx]
-            )
-        return np.asarray(q[idx])
+        orientation, the solution next to ``posture`` (:func:`transport_shift.arm_shift`)."""
+        return arm_shift(self.scene.arm, posture, disp)[0]
 
     def finish(self, close_end: float, transport_end: float) -> Record:
         self.record()

@@ -1,0 +1,90 @@
+"""The transport's arm goal: the grasp point moves by the displacement asked, from the
+solution next to the grasp posture, also where the elbow is nearly stretched; and a grasp
+taken with a stretched elbow carries its object through the transport."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prehension.measures import physics_summary
+from prehension.model import ARM_JOINTS
+from prehension.movement import Trajectory
+from prehension.planner import Planner, PlannerParams
+from prehension.scene import Cylinder, Scene, compose, default_scene_spec
+from prehension.simulate import ReplayParams, _Replay, replay
+from prehension.transport_shift import arm_shift, grasp_features
+
+#: A start posture (Table 1 order) from which the planner reaches the cylinder below with the
+#: elbow nearly stretched (0.06 rad from its limit of 0).
+STRETCHED_START = (1.867, 1.311, 1.015, 0.762, 0.450, 0.450, 0.331, -0.330, -0.153)
+
+Case = tuple[Scene, np.ndarray, Trajectory]
+
+
+@pytest.fixture(scope="module")
+def stretched() -> Case:
+    scene = compose(
+        Cylinder(pos=(-0.1119, 0.5203), diameter=0.0639, height=0.09),
+        (),
+        start=STRETCHED_START,
+        object_mass=0.1,
+        friction=1.0,
+    )
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(45)).plan(scene)
+    assert plan.feasible, plan.reason
+    return scene, plan.goal, plan.trajectory
+
+
+def _moved(scene: Scene, posture: np.ndarray, arm: np.ndarray) -> np.ndarray:
+    q = posture.copy()
+    q[list(ARM_JOINTS)] = arm
+    f = grasp_features(scene.arm, np.stack((posture, q)))
+    return np.asarray(f[1] - f[0])
+
+
+@pytest.mark.parametrize("disp", [(0.0, -0.05), (0.05, 0.0), (-0.035, -0.035)])
+def test_shift_meets_the_displacement_near_a_stretched_elbow(
+    stretched: Case, disp: tuple[float, float]
+) -> None:
+    scene, goal, _ = stretched
+    assert goal[1] < 0.15  # the elbow is nearly stretched: the Jacobian nearly singular
+    arm, miss = arm_shift(scene.arm, goal, np.array(disp))
+    moved = _moved(scene, goal, arm)
+    assert np.allclose(moved[:2], disp, atol=1e-4), moved
+    assert abs(moved[2]) < 1e-4  # the hand keeps its orientation
+    assert miss < 1e-4
+    assert scene.arm.in_limits(np.concatenate((arm, goal[3:])))
+
+
+def test_replay_arm_goal_is_the_solution_next_to_the_grasp(
+    stretched: Case,
+) -> None:
+    """The replay's own transport goal (a plain Newton iteration jumped to the joint limits
+    here, 65 cm from the displaced grasp point)."""
+    scene, goal, traj = stretched
+    run = _Replay(scene, traj, ReplayParams())
+    arm = run._arm_shift(goal, np.array([0.0, -0.05]))
+    moved = _moved(scene, goal, arm)
+    assert np.allclose(moved[:2], (0.0, -0.05), atol=1e-4), moved
+    assert np.abs(arm - goal[list(ARM_JOINTS)]).max() < 1.0
+
+
+def test_unreachable_displacement_reports_its_miss() -> None:
+    scene = compose(default_scene_spec())
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    assert plan.feasible, plan.reason
+    # 2 m is beyond the arm's reach: the miss says how far short the hand stops.
+    arm, miss = arm_shift(scene.arm, plan.goal, np.array([0.0, 2.0]))
+    moved = _moved(scene, plan.goal, arm)
+    assert miss == pytest.approx(float(np.hypot(*(np.array([0.0, 2.0]) - moved[:2]))), abs=1e-9)
+    assert miss > 1.0
+
+
+def test_stretched_grasp_carries_its_object(stretched: Case) -> None:
+    scene, _, traj = stretched
+    s = physics_summary(replay(scene, traj))
+    assert s["pads_in_contact_after_close"]
+    assert s["transport_slip_mm"] < 10.0, s["transport_slip_mm"]
+    assert min(s["grip_force_n"]) > 2.0, s["grip_force_n"]
+    assert s["ok"], s
