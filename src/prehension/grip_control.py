@@ -75,8 +75,9 @@ class GripController:
         self._pad_of_list: list[int] = self.pad_of.tolist()
         self._body_of: list[int] = m.geom_bodyid.tolist()
         # Per digit chain: its joints, their dofs and their servo gains.
-        self._chain_cols = tuple(
-            (np.array(c), np.array(vadr[list(c)]), kp[list(c)]) for c in DIGIT_CHAINS
+        self._chain_lists = tuple(
+            tuple(zip(c, vadr[list(c)].tolist(), kp[list(c)].tolist(), strict=True))
+            for c in DIGIT_CHAINS
         )
         self._force = np.zeros(6)
         self._jac = np.zeros((3, m.nv))
@@ -95,19 +96,25 @@ class GripController:
             each touches it (:data:`PadHit`: the deepest contact within 0.1 mm; ``None``
             without one).
         """
-        touch = np.zeros(2, dtype=bool)
+        touch, force, hits = self._read()
+        return np.array(touch), np.array(force), hits
+
+    def _read(self) -> tuple[list[bool], list[float], tuple[PadHit | None, PadHit | None]]:
+        """:meth:`pad_state` as plain lists (a grasp has a handful of contacts, where
+        per-element NumPy costs more than the loop)."""
         d = self.d
         n = d.ncon
         if n == 0:
-            return touch, np.zeros(2), (None, None)
+            return [False, False], [0.0, 0.0], (None, None)
         contact = d.contact
-        # Plain lists: a grasp has a handful of contacts, where per-element NumPy costs more.
-        geom = contact.geom[:n].tolist()
-        dist = contact.dist[:n].tolist()
+        geom = contact.geom.tolist()
+        dist = contact.dist.tolist()
         obj, pad_of = self.obj, self._pad_of_list
+        touch = [False, False]
         force = [0.0, 0.0]
         deepest = [math.inf, math.inf]
         best = [-1, -1]
+        out = self._force
         for i in range(n):
             g1, g2 = geom[i]
             if g1 == obj:
@@ -121,24 +128,25 @@ class GripController:
             di = dist[i]
             if di <= 0:
                 touch[k] = True
-                mujoco.mj_contactForce(self.m, d, i, self._force)
-                force[k] += float(self._force[0])
+                mujoco.mj_contactForce(self.m, d, i, out)
+                force[k] += float(out[0])
             if di <= 1e-4 and di < deepest[k]:
                 deepest[k] = di
                 best[k] = i
+        if best[0] < 0 and best[1] < 0:
+            return touch, force, (None, None)
         hits: list[PadHit | None] = [None, None]
-        if best[0] >= 0 or best[1] >= 0:
-            frame, pos = contact.frame, contact.pos
-            for k, i in enumerate(best):
-                if i < 0:
-                    continue
-                g1, g2 = geom[i]
-                normal = frame[i, :3].copy()  # MuJoCo's normal points from geom1 to geom2
-                if g1 == obj:
-                    normal = -normal
-                other = g2 if g1 == obj else g1
-                hits[k] = (pos[i].copy(), normal, self._body_of[other])
-        return touch, np.array(force), (hits[0], hits[1])
+        frame, pos = contact.frame, contact.pos
+        for k, i in enumerate(best):
+            if i < 0:
+                continue
+            g1, g2 = geom[i]
+            normal = frame[i, :3].copy()  # MuJoCo's normal points from geom1 to geom2
+            if g1 == obj:
+                normal = -normal
+            other = g2 if g1 == obj else g1
+            hits[k] = (pos[i].copy(), normal, self._body_of[other])
+        return touch, force, (hits[0], hits[1])
 
     def follow_load(self, force: NDArray[np.float64]) -> None:
         """Grip-load coupling: raise the squeeze while the less loaded pad presses with less
@@ -151,7 +159,11 @@ class GripController:
         pad force (``force``, the pads' normal forces [N]) at :data:`GRIP_LOAD_GAIN`, within
         [1, :data:`GRIP_LOAD_LIMIT`] times the grip force.
         """
-        short = (self.grip_force - float(force.min())) / self.grip_force
+        self._follow(float(force.min()))
+
+    def _follow(self, least: float) -> None:
+        """:meth:`follow_load` of the smaller pad force ``least`` [N]."""
+        short = (self.grip_force - least) / self.grip_force
         gain = GRIP_LOAD_GAIN / self.grip_rate
         self.level = min(max(self.level + gain * short, 1.0), GRIP_LOAD_LIMIT)
 
@@ -171,10 +183,12 @@ class GripController:
         than commanded when the object touches the phalanx away from the pad site.
         """
         m, d = self.m, self.d
-        out = base.copy()
+        # Three joints a digit: plain floats (the same IEEE products and sums as NumPy's
+        # elementwise ones, without an array per operation).
+        out = base.tolist()
         jac = self._jac
         f = self.grip_force * self.level
-        for k, (idx, dofs, kp) in enumerate(self._chain_cols):
+        for k, chain in enumerate(self._chain_lists):
             hit = hits[k]
             if hit is None:
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
@@ -188,9 +202,11 @@ class GripController:
                 ux, uy = ux / norm, uy / norm
                 mujoco.mj_jac(m, d, jac, None, point, body)
             # J^T (f u) with u in the table's plane: the Jacobian's x and y rows.
-            tau = jac[0, dofs] * (f * ux) + jac[1, dofs] * (f * uy)
-            out[idx] = base[idx] + tau / kp
-        return out
+            jx, jy = jac[:2].tolist()
+            fx, fy = f * ux, f * uy
+            for c, dof, kp in chain:
+                out[c] = out[c] + (jx[dof] * fx + jy[dof] * fy) / kp
+        return np.array(out)
 
     def touching(self) -> list[bool]:
         """Whether each pad's phalanx touches the object (distance <= 0), from the contacts
@@ -210,11 +226,13 @@ class GripController:
                 touch[k] = True
         return touch
 
-    def update(self, rows: NDArray[np.float64], fingers: list[int]) -> None:
+    def update(self, rows: NDArray[np.float64], fingers: list[int] | slice) -> None:
         """From the present contacts: follow the load (:meth:`follow_load`), then
         write the grip's digit targets into ``rows`` (in place), shape (k, 9)."""
-        _, force, hits = self.pad_state()
-        self.follow_load(force)
+        _, force, hits = self._read()
+        f0, f1 = force
+        # The smaller force as NumPy's min takes it (a NaN wins).
+        self._follow(f0 if f0 < f1 or f0 != f0 else f1)
         ctrl = self.targets(self.base, hits)
         rows[:, fingers] = ctrl[fingers]
 

@@ -132,6 +132,7 @@ class _Replay:
         self._pad_of = self.grip.pad_of
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
         self._ctrl_view = self.d.ctrl[:9]
+        self._shifts: dict[tuple[bytes, bytes], tuple[NDArray[np.float64], float]] = {}
 
         mujoco.mj_forward(m, self.d)
 
@@ -259,36 +260,65 @@ class _Replay:
         cs = p.control_steps
         dt = cs * p.timestep
         t_end = d.time + p.close_duration
-        touched = np.zeros(2, dtype=bool)
-        hold = self.ctrl.copy()
+        touched = [False, False]
+        hold = self.ctrl.tolist()
         jac = np.zeros((3, m.nv))
-        site_xpos = d.site_xpos
+        site_xpos, qpos = d.site_xpos, d.qpos
         i_pad, t_pad = self.pad_sites
-        chains = [(list(c), self.qadr[list(c)], self.vadr[list(c)]) for c in DIGIT_CHAINS]
-        bounds = [(self.lower[c[0]], self.upper[c[0]]) for c in chains]
+        chains = [(list(c), self.qadr[list(c)].tolist(), self.vadr[list(c)]) for c in DIGIT_CHAINS]
+        # Per digit joint: its target's index, its range and the range's 1e-9 margins.
+        limits = [
+            [
+                (j, float(self.lower[j]), float(self.upper[j]))
+                + (float(self.lower[j]) + 1e-9, float(self.upper[j]) - 1e-9)
+                for j in c[0]
+            ]
+            for c in chains
+        ]
         speed = p.close_speed
-        while d.time < t_end - 1e-9 and not touched.all():
-            touch = self.grip.touching()
-            ctrl = self.ctrl.copy()
+        damp = self._damp
+        grip = self.grip
+        while d.time < t_end - 1e-9 and not (touched[0] and touched[1]):
+            touch = grip.touching()
+            ctrl = self.ctrl.tolist()
             line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
-            width = math.sqrt(float(line.dot(line)))  # np.linalg.norm's sum, the same bits
-            u = line / max(width, 1e-9)
+            width = max(math.sqrt(float(line.dot(line))), 1e-9)  # np.linalg.norm's bits
+            ux, uy = float(line[0]) / width, float(line[1]) / width
             for k, (idx, qadr, vadr) in enumerate(chains):
                 if touched[k]:
                     continue
                 if touch[k]:
                     touched[k] = True
-                    hold[idx] = d.qpos[qadr]
-                    ctrl[idx] = hold[idx]
+                    for j, a in zip(idx, qadr, strict=True):
+                        hold[j] = ctrl[j] = float(qpos[a])
                     continue
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                here = ctrl[idx]
-                step = self._limited_step(
-                    jac[:2][:, vadr], (u if k == 0 else -u) * speed * dt, here, idx
+                j = jac[:2][:, vadr]
+                x, y = (
+                    (ux * speed * dt, uy * speed * dt)
+                    if k == 0
+                    else (-ux * speed * dt, -uy * speed * dt)
                 )
-                lo, hi = bounds[k]
-                ctrl[idx] = np.minimum(np.maximum(here + step, lo), hi)  # np.clip's bits
-            self._set_ctrl(ctrl)
+                # The damped least-squares step (:meth:`_limited_step`'s first try), in
+                # closed form for the 2 x 2 system.
+                (a11, a12), (a21, a22) = (j @ j.T + damp).tolist()
+                det = a11 * a22 - a12 * a21
+                dq = (
+                    j.T @ np.array([(a22 * x - a12 * y) / det, (a11 * y - a21 * x) / det])
+                ).tolist()
+                lim = limits[k]
+                if any(
+                    (ctrl[i] <= low_m and q < 0) or (ctrl[i] >= high_m and q > 0)
+                    for (i, _, _, low_m, high_m), q in zip(lim, dq, strict=True)
+                ):
+                    # A target at a limit the step would pass: freeze it and re-solve.
+                    here = np.array([ctrl[i] for i in idx])
+                    dq = self._limited_step(j, np.array([x, y]), here, idx).tolist()
+                for (i, low, high, _, _), q in zip(lim, dq, strict=True):
+                    v = ctrl[i] + q
+                    v = low if v < low else v  # np.clip's bits (a NaN stays)
+                    ctrl[i] = high if v > high else v
+            self._set_ctrl(np.array(ctrl))
             self.run_steps(cs)
         # Squeeze: press each pad along the pad line with the grip force.
         pads = d.site_xpos[list(self.pad_sites), :2]
@@ -297,15 +327,15 @@ class _Replay:
         base = self.ctrl.copy()
         for k, chain in enumerate(DIGIT_CHAINS):
             if touched[k]:
-                base[list(chain)] = hold[list(chain)]
-        grip = self.grip
+                base[list(chain)] = [hold[j] for j in chain]
         grip.base = base
         grip.line = u
         gp = p.grip_periods
         n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
-        for i in range(1, n_sq + 1):
-            grip.level = float(main_fraction(i / n_sq)[0])
-            self._set_ctrl(grip.targets(base, self.pad_state()[2]))
+        levels = main_fraction(np.arange(1, n_sq + 1) / n_sq)[0].tolist()
+        for level in levels:
+            grip.level = level
+            self._set_ctrl(grip.targets(base, grip._read()[2]))
             self.run_steps(gp * cs)
         return float(d.time)
 
@@ -368,7 +398,7 @@ class _Replay:
                     step = scale * np.array(
                         [c * disp[0] - s_ * disp[1], s_ * disp[0] + c * disp[1]]
                     )
-                    if arm_shift(self.scene.arm, self.ctrl, step)[1] <= 0.005:
+                    if self._shift(self.ctrl, step)[1] <= 0.005:
                         return step
             return disp
         m = copy.copy(self.m)
@@ -433,7 +463,10 @@ class _Replay:
             ctrls[:, arm] += fd[:, None] * (
                 self.kv[arm] * delta / p.transport_duration / self.kp[arm]
             )
-        fingers = list(FINGER_JOINTS)
+        # The digits' targets (a slice where they are contiguous, as in Table 1's order).
+        lo_f, hi_f = FINGER_JOINTS[0], FINGER_JOINTS[-1] + 1
+        contiguous = list(FINGER_JOINTS) == list(range(lo_f, hi_f))
+        fingers: list[int] | slice = slice(lo_f, hi_f) if contiguous else list(FINGER_JOINTS)
         gp = p.grip_periods
         for j in range(0, n_move, gp):
             # Every grip period the grip follows the contacts as the object shifts in the
@@ -458,7 +491,19 @@ class _Replay:
     ) -> NDArray[np.float64]:
         """Shoulder, elbow, wrist angles that move the grasp point by ``disp`` [m], same hand
         orientation, the solution next to ``posture`` (:func:`transport_shift.arm_shift`)."""
-        return arm_shift(self.scene.arm, posture, disp)[0]
+        return self._shift(posture, disp)[0].copy()
+
+    def _shift(
+        self, posture: NDArray[np.float64], disp: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], float]:
+        """:func:`transport_shift.arm_shift` of ``posture`` and ``disp``, each answer kept:
+        the transport asks again for the displacement its clear direction chose."""
+        key = (np.asarray(posture, dtype=np.float64).tobytes(), np.asarray(disp).tobytes())
+        found = self._shifts.get(key)
+        if found is None:
+            found = arm_shift(self.scene.arm, posture, disp)
+            self._shifts[key] = found
+        return found
 
     def finish(self, close_end: float, transport_end: float) -> Record:
         self.record()
