@@ -171,6 +171,30 @@ class ReplayLog:
         self.nc = end
         self.con_start[i + 1] = end
 
+    def extend(
+        self,
+        state: NDArray[np.float64],
+        target: NDArray[np.float64],
+        sites: NDArray[np.float64],
+        phase: int,
+    ) -> None:
+        """Append ``k`` samples without contacts at once: their states (k, nstate) (this
+        log's state spec), targets (k, 9) [rad], sites (k, nsite, 3) [m] and ``phase``."""
+        k = len(state)
+        i = self.n
+        if i + k > len(self.phase):
+            size = 2 * (i + k)
+            for name in ("state", "target", "sites", "phase", "efc_start"):
+                setattr(self, name, _grown(getattr(self, name), size))
+            self.con_start = _grown(self.con_start, size + 1)
+        end = i + k
+        self.state[i:end] = state
+        self.target[i:end] = target
+        self.sites[i:end] = sites
+        self.phase[i:end] = phase
+        self.con_start[i + 1 : end + 1] = self.nc
+        self.n = end
+
     def contacts(
         self,
     ) -> tuple[NDArray[np.int64], NDArray[np.int32], NDArray[np.float64], NDArray[np.float64]]:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 
+from prehension.replay_rollout import OpenLoop, available
 from prehension.replay_standin import hand_stand_in, table_plane
 from prehension.scene import Scene
 
@@ -33,12 +34,15 @@ class ReplayModel:
         recorded_as: stand-in geoms and the geoms whose contacts they make (the twin's are
             the object's, the table plane's the table's).
         spare: ``MjData`` of the copy that replays gave back.
+        spare_loops: the batches (:class:`~prehension.replay_rollout.OpenLoop`) that replays
+            gave back.
     """
 
     model: mujoco.MjModel
     pad_target: int
     recorded_as: dict[int, int]
     spare: list[mujoco.MjData] = field(default_factory=list)
+    spare_loops: list[OpenLoop] = field(default_factory=list)
 
     def take_data(self, owner: object) -> mujoco.MjData:
         """An ``MjData`` of :attr:`model` for ``owner``, given back when ``owner`` is gone
@@ -49,6 +53,16 @@ class ReplayModel:
             d = mujoco.MjData(self.model)
         weakref.finalize(owner, self.spare.append, d)
         return d
+
+    def take_loop(self) -> OpenLoop | None:
+        """A batch of :attr:`model` for a replay's open-loop stretch (give it back to
+        :attr:`spare_loops` after); ``None`` where this MuJoCo has no ``mujoco.batch``."""
+        if not available():
+            return None
+        try:
+            return self.spare_loops.pop()
+        except IndexError:
+            return OpenLoop(self.model)
 
 
 _Key = tuple[float, bool, bool, float | None]

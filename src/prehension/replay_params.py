@@ -73,6 +73,10 @@ class ReplayParams:
             tested analytically with every object shape.  Used only where the object starts
             farther from the face's edges than the transport carries it, with a margin;
             False: the box itself.
+        rollout: step the reach inside MuJoCo, in one call (a ``mujoco.batch`` rollout of
+            the fed-forward targets, :mod:`prehension.replay_rollout`), where that records
+            the same samples bit for bit (no contact at any sample, no warning); the
+            replay steps it itself otherwise.  False: always step by step from Python.
     """
 
     timestep: float = 0.002
@@ -90,6 +94,7 @@ class ReplayParams:
     sleep: bool = True
     capsule_stand_in: bool = True
     table_plane: bool = True
+    rollout: bool = True
 
     def __post_init__(self) -> None:
         v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
@@ -103,7 +108,7 @@ class ReplayParams:
         )
         if not isinstance(self.sleep, bool):
             raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
-        for name in ("capsule_stand_in", "table_plane"):
+        for name in ("capsule_stand_in", "table_plane", "rollout"):
             if not isinstance(getattr(self, name), bool):
                 raise InvalidInputError(name, f"must be True or False, got {getattr(self, name)!r}")
         if self.feedforward not in FEEDFORWARDS:

@@ -58,6 +58,7 @@ from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
 from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
+from prehension.replay_rollout import drive_free
 from prehension.scene import Scene
 from prehension.transport_shift import arm_shift
 
@@ -78,6 +79,7 @@ class _Replay:
             scene, params.timestep, params.sleep, params.capsule_stand_in, carry
         )
         self._recorded_as = prepared.recorded_as
+        self._prepared = prepared
         m = prepared.model
         self.m = m
         self.d = prepared.take_data(self)
@@ -211,7 +213,29 @@ class _Replay:
         # Targets apply over the control period [t, t + cs dt]: evaluate at its middle.
         tm = t + 0.5 * cs * p.timestep
         targets = self.feedforward(traj.position(tm), traj.velocity(tm), traj.acceleration(tm))
-        self.drive(targets)
+        if not (p.rollout and self._drive_inside(targets)):
+            self.drive(targets)
+
+    def _drive_inside(self, ctrls: NDArray[np.float64]) -> bool:
+        """:meth:`drive` from the replay's start inside MuJoCo, where that records the
+        same samples (:func:`replay_rollout.drive_free`); False: nothing done."""
+        d = self.d
+        if self.step % self.sample_steps or np.asarray(d.warning.number).any():
+            return False
+        loop = self._prepared.take_loop()
+        if loop is None:
+            return False
+        cs = self.p.control_steps
+        try:
+            if not loop.start(self.m, d, self.qadr, self.traj.start):
+                return False
+            if not drive_free(loop, self.m, d, self.log, ctrls, cs, self.sample_steps, self.phase):
+                return False
+        finally:
+            self._prepared.spare_loops.append(loop)
+        self.step += len(ctrls) * cs
+        self.ctrl = ctrls[-1]
+        return True
 
     def feedforward(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
