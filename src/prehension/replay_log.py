@@ -138,25 +138,22 @@ class ReplayLog:
         d = self.d
         i = self.n
         if i == len(self.phase):
-            for name in ("state", "target", "sites", "phase", "efc_start"):
-                setattr(self, name, _grown(getattr(self, name), 2 * i))
-            self.con_start = _grown(self.con_start, 2 * i + 1)
+            self._grow(2 * i)
         mujoco.mj_getState(self.m, d, self.state[i], self.spec)
         self.target[i] = ctrl
         self.sites[i] = self._site_xpos
         self.phase[i] = phase
         self.n = i + 1
         n = d.ncon
-        if not n:
-            self.con_start[i + 1] = self.nc
-            return
         t = self.nc
-        if t + n > len(self.con_dist):
-            size = 2 * (t + n)
-            for name in ("con_geom", "con_dist", "con_efc", "con_dim"):
-                setattr(self, name, _grown(getattr(self, name), size))
-        contact = d.contact
+        if not n:
+            self.con_start[i + 1] = t
+            return
         end = t + n
+        if end > len(self.con_dist):
+            for name in ("con_geom", "con_dist", "con_efc", "con_dim"):
+                setattr(self, name, _grown(getattr(self, name), 2 * end))
+        contact = d.contact
         self.con_geom[t:end] = contact.geom
         self.con_dist[t:end] = contact.dist
         self.con_dim[t:end] = contact.dim
@@ -171,6 +168,12 @@ class ReplayLog:
         self.nc = end
         self.con_start[i + 1] = end
 
+    def _grow(self, size: int) -> None:
+        """Room for ``size`` samples."""
+        for name in ("state", "target", "sites", "phase", "efc_start"):
+            setattr(self, name, _grown(getattr(self, name), size))
+        self.con_start = _grown(self.con_start, size + 1)
+
     def extend(
         self,
         state: NDArray[np.float64],
@@ -183,10 +186,7 @@ class ReplayLog:
         k = len(state)
         i = self.n
         if i + k > len(self.phase):
-            size = 2 * (i + k)
-            for name in ("state", "target", "sites", "phase", "efc_start"):
-                setattr(self, name, _grown(getattr(self, name), size))
-            self.con_start = _grown(self.con_start, size + 1)
+            self._grow(2 * (i + k))
         end = i + k
         self.state[i:end] = state
         self.target[i:end] = target

@@ -19,9 +19,27 @@ from dataclasses import dataclass, field
 
 import mujoco
 
+from prehension.model import INDEX_PAD_SITE, PAD_BODIES, THUMB_PAD_SITE
 from prehension.replay_rollout import OpenLoop, available
 from prehension.replay_standin import hand_stand_in, table_plane
 from prehension.scene import Scene
+
+
+@dataclass(frozen=True)
+class ModelNames:
+    """Names and ids a replay looks up in its model.
+
+    Attributes:
+        sites: site names by id.
+        geoms: geom names by id.
+        pad_sites: the index and thumb pad sites.
+        pad_geoms: the geoms of the index's and the thumb's distal phalanx.
+    """
+
+    sites: tuple[str, ...]
+    geoms: tuple[str, ...]
+    pad_sites: tuple[int, int]
+    pad_geoms: tuple[frozenset[int], ...]
 
 
 @dataclass
@@ -43,6 +61,21 @@ class ReplayModel:
     recorded_as: dict[int, int]
     spare: list[mujoco.MjData] = field(default_factory=list)
     spare_loops: list[OpenLoop] = field(default_factory=list)
+
+    @functools.cached_property
+    def names(self) -> ModelNames:
+        """The model's site and geom names and the pads' sites and geoms, looked up once."""
+        m = self.model
+        pad_bodies = [m.body(b).id for b in PAD_BODIES]
+        body_of = m.geom_bodyid.tolist()
+        return ModelNames(
+            sites=tuple(m.site(i).name for i in range(m.nsite)),
+            geoms=tuple(m.geom(i).name for i in range(m.ngeom)),
+            pad_sites=(m.site(INDEX_PAD_SITE).id, m.site(THUMB_PAD_SITE).id),
+            pad_geoms=tuple(
+                frozenset(g for g in range(m.ngeom) if body_of[g] == b) for b in pad_bodies
+            ),
+        )
 
     def take_data(self, owner: object) -> mujoco.MjData:
         """An ``MjData`` of :attr:`model` for ``owner``, given back when ``owner`` is gone
@@ -128,4 +161,4 @@ def _make(
     return ReplayModel(m, target, recorded_as)
 
 
-__all__ = ["ReplayModel", "replay_model"]
+__all__ = ["ModelNames", "ReplayModel", "replay_model"]

@@ -49,9 +49,6 @@ from prehension.grip_control import (
 from prehension.model import (
     ARM_JOINTS,
     FINGER_JOINTS,
-    INDEX_PAD_SITE,
-    PAD_BODIES,
-    THUMB_PAD_SITE,
 )
 from prehension.movement import Trajectory, main_fraction
 from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
@@ -96,14 +93,15 @@ class _Replay:
         self.kv = np.array(-m.actuator_biasprm[:9, 2], dtype=np.float64)
         if np.any(self.kp <= 0):
             raise InvalidInputError("scene", "every actuator must be a position servo (kp > 0)")
-        self.site_names = tuple(m.site(i).name for i in range(m.nsite))
-        self.geom_names = tuple(m.geom(i).name for i in range(m.ngeom))
-        self.pad_sites = (m.site(INDEX_PAD_SITE).id, m.site(THUMB_PAD_SITE).id)
-        pad_body_ids = [m.body(b).id for b in PAD_BODIES]
-        self.pad_geoms = tuple(
-            frozenset(g for g in range(m.ngeom) if m.geom_bodyid[g] == b) for b in pad_body_ids
-        )
+        names = prepared.names
+        self.site_names = names.sites
+        self.geom_names = names.geoms
+        self.pad_sites = names.pad_sites
+        self.pad_geoms = names.pad_geoms
+        # The rates in steps (ReplayParams computes them on each ask).
         self.sample_steps = params.sample_steps
+        self.control_steps = params.control_steps
+        self.grip_periods = params.grip_periods
         self.ctrl = np.array(trajectory.start, dtype=np.float64)
         self.phase = REACH
         self.step = 0
@@ -146,46 +144,49 @@ class _Replay:
     def run_steps(self, n: int) -> None:
         """Advance ``n`` physics steps, recording every sample period."""
         ss = self.sample_steps
+        m, d, step = self.m, self.d, self.step
         while n > 0:
-            if self.step % ss == 0:
-                self.record()
-            k = min(n, ss - self.step % ss)
-            mujoco.mj_step(self.m, self.d, k)
-            self.step += k
+            r = step % ss
+            if r == 0:
+                self.log.record(self.ctrl, self.phase)
+            k = min(n, ss - r)
+            mujoco.mj_step(m, d, k)
+            step += k
             n -= k
+        self.step = step
 
     def drive(self, ctrls: NDArray[np.float64]) -> None:
         """Open-loop control: each row of ``ctrls`` (shape (n, 9)) for one control period,
         recording every sample period (:meth:`run_steps` for a whole sequence, in one loop)."""
+        if not len(ctrls):
+            return
         m, d = self.m, self.d
-        cs, ss = self.p.control_steps, self.sample_steps
+        cs, ss = self.control_steps, self.sample_steps
         view = self._ctrl_view
         step = self.step
-        record, mj_step = self.record, mujoco.mj_step
+        record, phase, mj_step = self.log.record, self.phase, mujoco.mj_step
         if cs == 1:
             # One physics step per control period (the default rates): the leanest loop.
             for ctrl in ctrls:
-                self.ctrl = ctrl
                 view[:] = ctrl
                 if step % ss == 0:
-                    record()
+                    record(ctrl, phase)
                 mj_step(m, d)
                 step += 1
-            self.step = step
-            return
-        for ctrl in ctrls:
-            self.ctrl = ctrl
-            view[:] = ctrl
-            n = cs
-            while n > 0:
-                r = step % ss
-                if r == 0:
-                    self.record()
-                k = min(n, ss - r)
-                mujoco.mj_step(m, d, k)
-                step += k
-                n -= k
+        else:
+            for ctrl in ctrls:
+                view[:] = ctrl
+                n = cs
+                while n > 0:
+                    r = step % ss
+                    if r == 0:
+                        record(ctrl, phase)
+                    k = min(n, ss - r)
+                    mj_step(m, d, k)
+                    step += k
+                    n -= k
         self.step = step
+        self.ctrl = ctrls[-1]
 
     @property
     def n(self) -> int:
@@ -207,12 +208,14 @@ class _Replay:
     def reach(self) -> None:
         """Drive the planned trajectory, feed-forward as configured."""
         p, traj = self.p, self.traj
-        cs = p.control_steps
+        cs = self.control_steps
         n_ctrl = math.ceil(round(traj.duration / p.timestep) / cs)
         t = np.arange(n_ctrl) * cs * p.timestep
         # Targets apply over the control period [t, t + cs dt]: evaluate at its middle.
         tm = t + 0.5 * cs * p.timestep
-        targets = self.feedforward(traj.position(tm), traj.velocity(tm), traj.acceleration(tm))
+        # (The accelerations only where the inverse dynamics need them.)
+        qdd = traj.acceleration(tm) if p.feedforward == "inverse_dynamics" else None
+        targets = self.feedforward(traj.position(tm), traj.velocity(tm), qdd)
         if not (p.rollout and self._drive_inside(targets)):
             self.drive(targets)
 
@@ -225,7 +228,7 @@ class _Replay:
         loop = self._prepared.take_loop()
         if loop is None:
             return False
-        cs = self.p.control_steps
+        cs = self.control_steps
         try:
             if not loop.start(self.m, d, self.qadr, self.traj.start):
                 return False
@@ -238,14 +241,20 @@ class _Replay:
         return True
 
     def feedforward(
-        self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
+        self,
+        q: NDArray[np.float64],
+        qd: NDArray[np.float64],
+        qdd: NDArray[np.float64] | None,
     ) -> NDArray[np.float64]:
-        """Actuator targets, shape (n, 9), for desired angles, velocities, accelerations."""
+        """Actuator targets, shape (n, 9), for desired angles, velocities, accelerations
+        (these needed by ``"inverse_dynamics"`` only)."""
         mode = self.p.feedforward
         if mode == "none":
             return np.asarray(q)
         tau = self.kv * qd
         if mode == "inverse_dynamics":
+            if qdd is None:
+                raise InvalidInputError("qdd", "the inverse dynamics need the accelerations")
             # The servo supplies the free-space torques only: joint limits and contacts are
             # left out of the inverse dynamics (a target at a limit would ask for the limit's
             # constraint force otherwise).
@@ -281,7 +290,7 @@ class _Replay:
         """Close both pads until each touches the object, then squeeze.  Returns the end [s]."""
         p, m, d = self.p, self.m, self.d
         self.phase = CLOSE
-        cs = p.control_steps
+        cs = self.control_steps
         dt = cs * p.timestep
         t_end = d.time + p.close_duration
         touched = [False, False]
@@ -354,7 +363,7 @@ class _Replay:
                 base[list(chain)] = [hold[j] for j in chain]
         grip.base = base
         grip.line = u
-        gp = p.grip_periods
+        gp = self.grip_periods
         n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
         levels = main_fraction(np.arange(1, n_sq + 1) / n_sq)[0].tolist()
         for level in levels:
@@ -470,7 +479,7 @@ class _Replay:
         """Move the grasp point by the transport displacement, then hold.  Returns the end."""
         p, d = self.p, self.d
         self.phase = TRANSPORT
-        cs = p.control_steps
+        cs = self.control_steps
         dt = cs * p.timestep
         start = self.ctrl.copy()
         goal = start.copy()
@@ -491,7 +500,7 @@ class _Replay:
         lo_f, hi_f = FINGER_JOINTS[0], FINGER_JOINTS[-1] + 1
         contiguous = list(FINGER_JOINTS) == list(range(lo_f, hi_f))
         fingers: list[int] | slice = slice(lo_f, hi_f) if contiguous else list(FINGER_JOINTS)
-        gp = p.grip_periods
+        gp = self.grip_periods
         for j in range(0, n_move, gp):
             # Every grip period the grip follows the contacts as the object shifts in the
             # hand, and rises with the load (GripController.follow_load); the arm's
