@@ -18,6 +18,9 @@ from numpy.typing import NDArray
 #: from the pad into the object, and the phalanx's body.
 PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
 
+# A PadHit with its normal as three floats.
+_Hit = tuple[NDArray[np.float64], tuple[float, ...], int]
+
 #: The two digit chains (Table 1 indices) that carry the pads: index, then thumb.
 DIGIT_CHAINS: tuple[tuple[int, ...], tuple[int, ...]] = ((4, 5, 6), (3, 7, 8))
 
@@ -97,11 +100,12 @@ class GripController:
             without one).
         """
         touch, force, hits = self._read()
-        return np.array(touch), np.array(force), hits
+        pad_hits = tuple(None if h is None else (h[0], np.array(h[1]), h[2]) for h in hits)
+        return np.array(touch), np.array(force), (pad_hits[0], pad_hits[1])
 
-    def _read(self) -> tuple[list[bool], list[float], tuple[PadHit | None, PadHit | None]]:
-        """:meth:`pad_state` as plain lists (a grasp has a handful of contacts, where
-        per-element NumPy costs more than the loop)."""
+    def _read(self) -> tuple[list[bool], list[float], tuple[_Hit | None, _Hit | None]]:
+        """:meth:`pad_state` as plain lists, each hit's normal as three floats (a grasp has
+        a handful of contacts, where per-element NumPy costs more than the loop)."""
         d = self.d
         n = d.ncon
         if n == 0:
@@ -135,17 +139,17 @@ class GripController:
                 best[k] = i
         if best[0] < 0 and best[1] < 0:
             return touch, force, (None, None)
-        hits: list[PadHit | None] = [None, None]
+        hits: list[_Hit | None] = [None, None]
         frame, pos = contact.frame, contact.pos
         for k, i in enumerate(best):
             if i < 0:
                 continue
             g1, g2 = geom[i]
-            normal = frame[i, :3].copy()  # MuJoCo's normal points from geom1 to geom2
+            nx, ny, nz = frame[i, :3].tolist()  # MuJoCo's normal points from geom1 to geom2
             if g1 == obj:
-                normal = -normal
+                nx, ny, nz = -nx, -ny, -nz
             other = g2 if g1 == obj else g1
-            hits[k] = (pos[i].copy(), normal, self._body_of[other])
+            hits[k] = (pos[i].copy(), (nx, ny, nz), self._body_of[other])
         return touch, force, (hits[0], hits[1])
 
     def follow_load(self, force: NDArray[np.float64]) -> None:
@@ -182,6 +186,17 @@ class GripController:
         normal, leave the pad pressing with the wrong lever arm: up to a third less force
         than commanded when the object touches the phalanx away from the pad site.
         """
+        return self._targets(
+            base,
+            tuple(
+                None if h is None else (h[0], tuple(np.asarray(h[1]).tolist()), h[2]) for h in hits
+            ),
+        )
+
+    def _targets(
+        self, base: NDArray[np.float64], hits: tuple[_Hit | None, ...]
+    ) -> NDArray[np.float64]:
+        """:meth:`targets` of :meth:`_read`'s hits."""
         m, d = self.m, self.d
         # Three joints a digit: plain floats (the same IEEE products and sums as NumPy's
         # elementwise ones, without an array per operation).
@@ -197,7 +212,7 @@ class GripController:
                     ux, uy = -ux, -uy
             else:
                 point, normal, body = hit
-                ux, uy = float(normal[0]), float(normal[1])
+                ux, uy = normal[0], normal[1]
                 norm = max(math.sqrt(ux * ux + uy * uy), 1e-9)
                 ux, uy = ux / norm, uy / norm
                 mujoco.mj_jac(m, d, jac, None, point, body)
@@ -233,7 +248,7 @@ class GripController:
         f0, f1 = force
         # The smaller force as NumPy's min takes it (a NaN wins).
         self._follow(f0 if f0 < f1 or f0 != f0 else f1)
-        ctrl = self.targets(self.base, hits)
+        ctrl = self._targets(self.base, hits)
         rows[:, fingers] = ctrl[fingers]
 
 

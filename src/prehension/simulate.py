@@ -368,7 +368,7 @@ class _Replay:
         levels = main_fraction(np.arange(1, n_sq + 1) / n_sq)[0].tolist()
         for level in levels:
             grip.level = level
-            self._set_ctrl(grip.targets(base, grip._read()[2]))
+            self._set_ctrl(grip._targets(base, grip._read()[2]))
             self.run_steps(gp * cs)
         return float(d.time)
 
@@ -539,7 +539,7 @@ class _Replay:
         return found
 
     def finish(self, close_end: float, transport_end: float) -> Record:
-        self.record()
+        self.log.record(self.ctrl, self.phase)
         log, m = self.log, self.m
         n = log.n
         state = log.state[:n]
@@ -547,10 +547,11 @@ class _Replay:
         qvel = state[:, 1 + m.nq : 1 + m.nq + m.nv]
         adr = self.scene.object_qpos_adr
         sites_all = log.sites[:n]
+        counts = np.asarray(self.d.warning.number).tolist()
         warnings = tuple(
-            f"{name}: {int(self.d.warning[int(w)].number)}"
+            f"{name}: {counts[int(w)]}"
             for name, w in mujoco.mjtWarning.__members__.items()
-            if name != "mjNWARNING" and self.d.warning[int(w)].number > 0
+            if name != "mjNWARNING" and counts[int(w)] > 0
         )
         start, geom, dist, force = log.contacts()
         obj = self.scene.object_geom
