@@ -322,8 +322,8 @@ class _Replay:
                     continue
                 if touch[k]:
                     touched[k] = True
-                    for j, a in zip(idx, qadr, strict=True):
-                        hold[j] = ctrl[j] = float(qpos[a])
+                    for i, a in zip(idx, qadr, strict=True):
+                        hold[i] = ctrl[i] = float(qpos[a])
                     continue
                 mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
                 j = jac[:2][:, vadr]
