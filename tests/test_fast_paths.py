@@ -692,3 +692,109 @@ def test_a_batch_of_vias_is_checked_against_the_ranges_as_each_alone(fig11) -> N
         assert value == one.violation(vias[i].copy()) and kept.killer == one.killer
         outside += one._outside(vias[i]) > 0.0
     assert 10 < outside < len(vias) - 10
+
+
+class _Column(Constraint):
+    """A level whose value of a candidate is a fixed table's entry (the candidate's number in
+    its first joint), recording which candidates a lazy selection asks about."""
+
+    def __init__(self, table: np.ndarray, kind: str, expensive: bool) -> None:
+        self.table, self.kind, self.expensive = table, kind, expensive  # type: ignore[assignment]
+        self.name = f"{kind} {'lazy' if expensive else 'cheap'}"
+        self.asked: list[int] = []
+
+    def evaluate(self, postures: np.ndarray) -> np.ndarray:
+        return self.table[postures[:, 0].astype(np.int64)]
+
+    def evaluate_at(self, postures: np.ndarray, index: int) -> float:
+        self.asked.append(int(postures[index, 0]))
+        return float(self.table[int(postures[index, 0])])
+
+
+def _columns(
+    lazy: np.ndarray, cheap: np.ndarray, cost: np.ndarray, top: int, extra: bool
+) -> tuple[Hierarchy, _Column]:
+    """A lazy requirement (first, or below a cheap one when ``top``), a cheap requirement
+    and a cost; ``extra``: a second lazy requirement that every candidate meets, above the
+    cost (the general walk)."""
+    a = _Column(lazy, "requirement", True)
+    b = _Column(cheap, "requirement", False)
+    ranked: list[Constraint] = [a, b] if top == 0 else [b, a]
+    if extra:
+        ranked.append(_Column(np.zeros(len(lazy)), "requirement", True))
+    return Hierarchy([*ranked, _Column(cost, "cost", False)]), a
+
+
+def test_the_walk_of_one_lazy_level_asks_and_chooses_as_the_general_walk() -> None:
+    """A selection whose only lazy level fails its first candidate walks without the general
+    walk's bookkeeping: the same candidates asked in the same order, the same choice (index,
+    values, key) or refusal, against the general walk (the same levels and a second lazy
+    level that every candidate meets), for tables with many ties, with and without a bound,
+    and against the whole lexicographic sort."""
+    rng = np.random.default_rng(21)
+    walks = 0
+    for t in range(300):
+        n = int(rng.choice([2, 9, 80, 700, 3000]))
+        lazy = rng.choice([0.0, 0.25, 0.5, 1.0], n, p=[0.05, 0.35, 0.3, 0.3])
+        if t % 5 == 0:
+            lazy = rng.choice([0.25, 0.5], n)  # every candidate fails it
+        cheap = rng.integers(0, 3, n).astype(np.float64)
+        cost = rng.integers(0, 4, n).astype(np.float64) if t % 2 else rng.random(n)
+        postures = np.zeros((n, 9))
+        postures[:, 0] = np.arange(n)
+        ties = rng.random(n)
+        top = int(rng.integers(0, 2))  # the lazy level first, or below the cheap one
+
+        order = np.lexsort((ties, cost, lazy, cheap) if top else (ties, cost, cheap, lazy))
+        for bound in (None, "first", "middle"):
+            b = None
+            if bound is not None:
+                r = int(order[0 if bound == "first" else len(order) // 2])
+                vals = (lazy[r], cheap[r]) if top == 0 else (cheap[r], lazy[r])
+                b = (*map(float, vals), float(cost[r]), float(ties[r]))
+            fast, fa = _columns(lazy, cheap, cost, top, False)
+            general, ga = _columns(lazy, cheap, cost, top, True)
+            got = fast.select(postures, np.random.default_rng(0), bound=b, ties=ties)
+            gb = None if b is None else (*b[:2], 0.0, *b[2:])
+            want = general.select(postures, np.random.default_rng(0), bound=gb, ties=ties)
+            assert fa.asked == ga.asked
+            walks += len(fa.asked) > 1
+            if want is None:
+                assert got is None
+                if b is None:
+                    raise AssertionError("a selection without a bound chooses")
+                continue
+            assert got is not None and got.index == want.index
+            assert _bits(got.values) == _bits(want.values[[0, 1, 3]])
+            assert got.key == (*want.key[:2], *want.key[3:])
+            if b is None:
+                assert got.index == int(order[0])  # the least of the whole sort
+    assert walks > 100
+
+
+def test_the_hands_least_distance_is_numpys_least_over_its_contacts() -> None:
+    """``hand_min_distance`` takes the least of its contacts' distances (less the grip
+    clearance of each pair) in Python floats: bit for bit NumPy's least over the same
+    arrays, for hands of random digits around objects placed between their pads (many
+    contacts each)."""
+    scene = compose(Cylinder(pos=(0.0, 0.5), diameter=0.089))
+    checker = CollisionChecker(scene, grip_clearance=0.008)
+    level = HandClear(checker, scene.arm)
+    rng = np.random.default_rng(8)
+    postures = np.repeat(scene.start[None, :], 300, axis=0)
+    fingers = list(FINGER_JOINTS)
+    lo, hi = scene.arm.lower[fingers], scene.arm.upper[fingers]
+    postures[:, fingers] = rng.uniform(lo, hi, (300, len(fingers)))
+    mid, yaw = level._placements(postures)
+    many = 0
+    for q, xy, a in zip(postures, mid, yaw.tolist()):
+        got = checker.hand_min_distance(q, xy, a)
+        d = checker.hand_data
+        if not d.ncon:
+            assert got == checker.margin
+            continue
+        geom = d.contact.geom
+        want = (d.contact.dist - checker.extra[geom[:, 0], geom[:, 1]]).min()
+        assert type(got) is float and got == float(want)
+        many += d.ncon >= 4
+    assert many > 100

@@ -386,3 +386,51 @@ def test_a_start_posture_through_the_trunk_is_refused() -> None:
     trunk, head = m.geom("trunk"), m.geom("head")
     assert trunk.contype[0] & 1 and trunk.conaffinity[0] & 1
     assert head.contype[0] == 0 and head.conaffinity[0] == 0
+
+
+def _model_arrays(model: mujoco.MjModel) -> dict[str, bytes]:
+    out = {}
+    for name in dir(model):
+        if name.startswith("_"):
+            continue
+        try:
+            value = getattr(model, name)
+        except Exception:  # noqa: BLE001 - a field the bindings cannot read
+            continue
+        if isinstance(value, np.ndarray):
+            out[name] = value.tobytes()
+    return out
+
+
+def test_scenes_composed_on_copies_of_the_parsed_spec_are_those_parsed_afresh() -> None:
+    """Each scene starts from a copy of ``scene.xml``'s spec, parsed once per process: its
+    model is the one composed on the file parsed afresh, array for array (texels included),
+    and what one scene adds (obstacles) stays out of the next."""
+    from prehension import scene as scene_module
+    from prehension.paths import model_path
+
+    def afresh(spec: SceneSpec) -> mujoco.MjModel:
+        mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
+        scene_module._pregenerated_textures(mj)
+        plane_z = float(mj.body("upper_arm").pos[2])
+        scene_module._add_object(mj, spec, plane_z)
+        for i, ob in enumerate(spec.obstacles):
+            scene_module._add_obstacle(mj, f"obstacle_{i}", ob, plane_z)
+        scene_module._add_table_plane(mj)
+        return mj.compile()
+
+    specs = [
+        SceneSpec(
+            target=Cylinder(pos=(0.02, 0.48), diameter=0.05),
+            obstacles=(
+                Cylinder(pos=(-0.04, 0.40), diameter=0.024),
+                Box(pos=(0.1, 0.4), size=(0.03, 0.03, 0.1)),
+            ),
+        ),
+        SceneSpec(target=Box(pos=(0.05, 0.45), size=(0.04, 0.06, 0.1), yaw=0.3)),
+        SceneSpec(target=Cylinder(pos=(0.0, 0.5), diameter=0.04)),
+    ]
+    for spec in specs:
+        got, want = _model_arrays(compose(spec).model), _model_arrays(afresh(spec))
+        assert got.keys() == want.keys() and len(got) > 100
+        assert [k for k in want if got[k] != want[k]] == []

@@ -118,6 +118,7 @@ class CollisionChecker:
         self.hand_pairs = prep.hand_pairs
         self.extra = prep.extra
         self._extra_flat = prep.extra.ravel()
+        self._extra_rows = prep.extra_rows
         self._ngeom = prep.model.ngeom
         self._object_flat = prep.object_flat
         self._obstacle_flat = prep.obstacle_flat
@@ -134,6 +135,7 @@ class CollisionChecker:
         self._points: dict[bytes, NDArray[np.float64]] = {}
         # (Views of the scratch data's arrays, made once.)
         self._qpos, self._xpos = self.data.qpos, self.data.xpos
+        self._hand_qpos = self.hand_data.qpos
         self._site_xpos = self.data.site_xpos
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
@@ -288,20 +290,25 @@ class CollisionChecker:
         (:attr:`hand_model`), whose collision bits keep only the hand and the object.
         """
         d = self.hand_data
-        d.qpos[self.qpos_adr] = posture
+        qpos = self._hand_qpos
+        qpos[self.qpos_adr] = posture
         a = self.obj_adr
-        d.qpos[a : a + 2] = object_xy
+        qpos[a : a + 2] = object_xy
         half = 0.5 * object_yaw
-        d.qpos[a + 3] = math.cos(half)
-        d.qpos[a + 6] = math.sin(half)
+        qpos[a + 3] = math.cos(half)
+        qpos[a + 6] = math.sin(half)
         mujoco.mj_kinematics(self.hand_model, d)
         mujoco.mj_collision(self.hand_model, d)
         self.calls += 1
         if not d.ncon:
             return self.margin
+        # (The few contacts one by one in Python floats: the same differences and the same
+        # least, without NumPy's per-call cost on the strided contact fields.)
         contact = d.contact
-        geom = contact.geom
-        return float((contact.dist - self._extra_flat[geom[:, 0] * self._ngeom + geom[:, 1]]).min())
+        extra = self._extra_rows
+        return min(
+            [x - extra[g[0]][g[1]] for x, g in zip(contact.dist.tolist(), contact.geom.tolist())]
+        )
 
     def path_clear(
         self,
@@ -343,6 +350,7 @@ class _Prepared:
     arm_bodies: NDArray[np.int64]
     arm_sites: NDArray[np.int64]
     moved: NDArray[np.bool_]
+    extra_rows: list[list[float]]
     spare: list[tuple[mujoco.MjData, mujoco.MjData]] = field(default_factory=list)
 
 
@@ -474,6 +482,7 @@ def _prepare(
         arm_bodies,
         arm_sites,
         moved,
+        extra.tolist(),
     )
 
 

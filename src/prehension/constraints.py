@@ -363,6 +363,8 @@ class Hierarchy:
         order = lex_order(cols)
         next(order)  # the candidate just evaluated
         opt[r, i] = values[j, i]
+        if len(lazy) == 1:
+            return self._walk_once(p, values, opt, tk, keep, i, r, order, bound)
         # Walk the candidates in optimistic order; a candidate whose lazy level turns out
         # worse than assumed waits in a small heap until it is the best again.
         waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
@@ -391,6 +393,45 @@ class Hierarchy:
             self.expensive_calls += 1
             heapq.heappush(waiting, ((*opt[r].tolist(), float(tk[r])), r))
         return None
+
+    def _walk_once(
+        self,
+        p: NDArray[np.float64],
+        values: NDArray[np.float64],
+        opt: NDArray[np.float64],
+        tk: NDArray[np.float64],
+        keep: NDArray[np.int64],
+        i: int,
+        r: int,
+        order: Iterator[int],
+        bound: tuple[float, ...] | None,
+    ) -> Choice | None:
+        """:meth:`select`'s walk when level ``i`` is its only lazy one and the kept
+        candidate ``r`` (first in ``order``, already taken from it) failed there: the same
+        walk, asking the same candidates in the same order.
+
+        A candidate is done once asked, so the first time the waiting heap's least key is
+        less than the next candidate's optimistic key (or no candidate is left), that least
+        one is the answer; until then each candidate in order is asked and waits.
+        """
+        level = self.constraints[i]
+        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
+        for r in order:
+            key = (*opt[r].tolist(), float(tk[r]))
+            if waiting[0][0] < key:
+                break
+            if bound is not None and key >= bound:
+                return None
+            j = int(keep[r])
+            values[j, i] = opt[r, i] = level.evaluate_at(p, j)
+            self.expensive_calls += 1
+            heapq.heappush(waiting, ((*opt[r].tolist(), float(tk[r])), r))
+        key, r = waiting[0]
+        if bound is not None and key >= bound:
+            return None
+        j = int(keep[r])
+        full = values[j]
+        return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
 
     def _screen(
         self,
@@ -443,23 +484,32 @@ def lex_order(
     """
     if idx is None:
         idx = np.arange(len(cols[0]))
-    if len(idx) > _SORT_AT_ONCE:
-        for col in cols:
-            sub = col[idx]
-            kth = np.partition(sub, _SORT_FIRST - 1)[_SORT_FIRST - 1]
-            head = sub <= kth
-            if head.all():  # most tie at the 64th least: the least value first
-                head = sub == sub.min()
-                if head.all():
-                    continue  # the column ties them all
-            if not head.any():  # not a number: NumPy's sort decides
+    # The parts still to order, the next one last (a stack, not nested generators: each
+    # index then costs one step, however many parts were set apart before it).
+    parts = [idx]
+    while parts:
+        idx = parts.pop()
+        if len(idx) > _SORT_AT_ONCE:
+            split = False
+            for col in cols:
+                sub = col[idx]
+                kth = np.partition(sub, _SORT_FIRST - 1)[_SORT_FIRST - 1]
+                head = sub <= kth
+                if head.all():  # most tie at the 64th least: the least value first
+                    head = sub == sub.min()
+                    if head.all():
+                        continue  # the column ties them all
+                if not head.any():  # not a number: NumPy's sort decides
+                    break
+                parts.append(idx[~head])
+                parts.append(idx[head])
+                split = True
                 break
-            yield from lex_order(cols, idx[head])
-            yield from lex_order(cols, idx[~head])
-            return
-    if len(idx) > 1:
-        idx = idx[np.lexsort([c[idx] for c in reversed(cols)])]
-    yield from idx.tolist()
+            if split:
+                continue
+        if len(idx) > 1:
+            idx = idx[np.lexsort([c[idx] for c in reversed(cols)])]
+        yield from idx.tolist()
 
 
 def _lex_argmin(cols: list[NDArray[np.float64]]) -> int:

@@ -14,6 +14,7 @@ Example::
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -420,8 +421,7 @@ def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...
     Returns:
         The spec, the object as the planner sees it, and the obstacles' geom names.
     """
-    mj = mujoco.MjSpec.from_file(str(model_path("scene.xml")))
-    _pregenerated_textures(mj)
+    mj = _base_spec()
     plane_z = float(mj.body("upper_arm").pos[2])
     target = _add_object(mj, spec, plane_z)
     names = tuple(
@@ -429,6 +429,28 @@ def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...
     )
     _add_table_plane(mj)
     return mj, target, names
+
+
+#: ``scene.xml``'s spec with its textures' texels (:func:`_pregenerated_textures`), by path:
+#: parsed once per process, and each scene composed on a copy of it.
+_BASE_SPECS: dict[str, mujoco.MjSpec] = {}
+_BASE_LOCK = threading.Lock()
+
+
+def _base_spec() -> mujoco.MjSpec:
+    """A fresh copy of ``scene.xml``'s spec with its textures' texels handed over.
+
+    Parsing the file and handing over the texels (the skybox alone is over a megabyte) cost
+    several times the copy; the copy compiles to the same model, array for array.
+    """
+    path = str(model_path("scene.xml"))
+    with _BASE_LOCK:
+        base = _BASE_SPECS.get(path)
+        if base is None:
+            base = mujoco.MjSpec.from_file(path)
+            _pregenerated_textures(base)
+            _BASE_SPECS[path] = base
+        return base.copy()
 
 
 def _add_table_plane(mj: mujoco.MjSpec) -> None:
