@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import find_peaks
 
 from prehension import validation as v
 from prehension.errors import InvalidInputError
@@ -206,6 +205,9 @@ def low_velocity_phase(k: Kinematics) -> LowVelocityPhase:
     peak = float(s.max())
     if peak <= 0:
         return LowVelocityPhase(False)
+    # (SciPy's signal package takes over a second to import: only where a phase is asked.)
+    from scipy.signal import find_peaks
+
     # Pad with zeros so that peaks at the ends have a defined prominence.
     padded = np.concatenate(([0.0], s, [0.0]))
     peaks, _ = find_peaks(padded, prominence=LOW_VELOCITY_PROMINENCE * peak)
