@@ -42,6 +42,9 @@ _MARGIN_PROBE = """<mujoco><worldbody>
 <body pos="0.215 0 0"><freejoint/><geom type="sphere" size="0.1" margin="0.01"/></body>
 </worldbody></mujoco>"""
 
+#: MuJoCo's kinematics and collision pass, looked up once.
+_kinematics, _collision = mujoco.mj_kinematics, mujoco.mj_collision
+
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
 _MEMO_SIZE = 8192
@@ -190,16 +193,22 @@ class CollisionChecker:
         # moment that failed again, to push the via away from it, and the movement's moments
         # once more for its smallest distance).
         key = np.asarray(posture, dtype=np.float64).tobytes()
-        value = self._memo.get(key)
+        memo = self._memo
+        value = memo.get(key)
         if value is not None:
             return value
-        d = self._collide(posture)
+        # (:meth:`_collide` written out: this is the movement checks' inner loop.)
+        self._qpos[self.qpos_adr] = posture
+        d, m = self.data, self.model
+        _kinematics(m, d)
+        _collision(m, d)
+        self.calls += 1
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
         value = min(d.contact.dist.tolist()) if d.ncon else self.margin
-        if len(self._memo) >= _MEMO_SIZE:
-            self._memo.clear()
-        self._memo[key] = value
+        if len(memo) >= _MEMO_SIZE:
+            memo.clear()
+        memo[key] = value
         return value
 
     def clearance_gradient(
@@ -239,16 +248,28 @@ class CollisionChecker:
             grad[j] = (self.clearance(dq) - dist) / eps
         return dist, grad
 
-    def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    def displacement(
+        self,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        ka: bytes | None = None,
+        kb: bytes | None = None,
+    ) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures
-        ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query)."""
-        ka = np.asarray(a, dtype=np.float64).tobytes()
-        kb = np.asarray(b, dtype=np.float64).tobytes()
+        ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query); ``ka``, ``kb``:
+        their bytes, where the caller already has them."""
+        if ka is None:
+            ka = np.asarray(a, dtype=np.float64).tobytes()
+        if kb is None:
+            kb = np.asarray(b, dtype=np.float64).tobytes()
         key = ka + kb
-        if key == self._last_displacement[0]:
-            return self._last_displacement[1]
+        last = self._last_displacement
+        if key == last[0]:
+            return last[1]
         pa, pb = self._chain_points(a, ka), self._chain_points(b, kb)
-        value = float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
+        diff = pb - pa
+        diff *= diff
+        value = math.sqrt(float(diff.sum(axis=1).max()))
         self._last_displacement = (key, value)
         return value
 

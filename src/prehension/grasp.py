@@ -26,7 +26,7 @@ from prehension.costs import (
     travel_cost,
 )
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm, varying_joints
-from prehension.movement import main_fraction, via_offset
+from prehension.movement import compound_weights, main_fraction, via_offset
 
 #: Batches at least this large share their pads between levels (:func:`_batch_pads`).
 _MEMO_ROWS = 32
@@ -552,12 +552,17 @@ class MovementClear(Requirement):
         self.span = self.goal - self.start
         self.reach = arm.distal_reach
         self._main_part = self.start + self.span * self.main[:, None]  # (g, 9)
+        # (Each moment's row of the main part, its via weight and its time, for a moment
+        # computed alone: :meth:`_moment_shortfall`.)
+        self._main_rows = list(self._main_part)
+        self._weights = self.via.tolist()
+        self._times = self.u.tolist()
         self._main_high = self._main_part.max(axis=0)
         self._main_low = self._main_part.min(axis=0)
         self._bump_high = float(self.via.max())
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
-        self._orders: dict[int, list[int]] = {}
+        self._order_list: list[int] = self.order.tolist()
         self.moments_checked = 0
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
@@ -573,6 +578,7 @@ class MovementClear(Requirement):
             | None
         ) = None
         self._start_clearance = max(0.0, self._distance(self.start))
+        self._last_motion: tuple[bytes, float] = (b"", 0.0)
 
     def postures(self, via: NDArray[np.float64]) -> NDArray[np.float64]:
         """The g moments of the compound movement through ``via``, shape (g, 9)."""
@@ -598,9 +604,18 @@ class MovementClear(Requirement):
         The largest displacement of any joint, tip or pad (MuJoCo's kinematics), plus the
         thickest capsule's radius times the largest segment rotation.
         """
-        move = self.checker.displacement(prev, q)
+        # (The last pair's answer is kept: a tight moment asks about its interval's motion
+        # twice, for its required clearance and for the interval's first test.)
+        ka, kb = prev.tobytes(), q.tobytes()
+        key = ka + kb
+        last = self._last_motion
+        if last[0] == key:
+            return last[1]
+        move = self.checker.displacement(prev, q, ka, kb)
         turn = float(np.abs(np.cumsum(q - prev)).max())
-        return move + 0.04 * turn
+        value = move + 0.04 * turn
+        self._last_motion = (key, value)
+        return value
 
     def exact_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
         """Required clearance [m] from the chain's actual motion between two moments: half of
@@ -609,7 +624,7 @@ class MovementClear(Requirement):
 
     def at(self, via: NDArray[np.float64], u: float) -> NDArray[np.float64]:
         """Posture of the compound movement through ``via`` at normalised time ``u``."""
-        m, b = float(main_fraction(u)[0]), float(via_offset(u)[0])
+        m, b = compound_weights(u)
         return np.asarray(self.start + self.span * m + (via - self.start) * b)
 
     def interval_shortfall(
@@ -639,15 +654,9 @@ class MovementClear(Requirement):
             return left
         return self.interval_shortfall(via, um, qm, dm, ub, qb, db, depth - 1)
 
-    def _order(self) -> list[int]:
-        order = self._orders.get(self.killer)
-        if order is None:
-            rest = self.order[self.order != self.killer]
-            order = [self.killer, *rest.tolist()]
-            self._orders[self.killer] = order
-        return order
-
-    def violation(self, via: NDArray[np.float64], outside: float | None = None) -> float:
+    def violation(
+        self, via: NDArray[np.float64], outside: float | None = None, key: bytes | None = None
+    ) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
         The moments are checked from the one that failed last, then coarse to fine; the first
@@ -663,9 +672,14 @@ class MovementClear(Requirement):
         again, from whichever moment failed last, asks MuJoCo only about moments not yet
         examined for it, and gets the same answer as if it asked about them all again.
         ``outside``: :meth:`_outside`'s value for ``via`` where the caller already knows it
-        (:meth:`_batch_ranges`).
+        (:meth:`_batch_ranges`); ``key``: ``via``'s bytes where the caller already has them.
+
+        Only the moments examined are computed (:meth:`_moment_shortfall`), each bit for bit
+        its row of :meth:`postures`: most failing vias fail at the first moment asked about.
         """
-        known = self._known.get(key := np.asarray(via, dtype=np.float64).tobytes())
+        if key is None:
+            key = np.asarray(via, dtype=np.float64).tobytes()
+        known = self._known.get(key)
         if known is None:
             known = {}
             if len(self._known) < _KNOWN_VIAS:
@@ -676,19 +690,28 @@ class MovementClear(Requirement):
         if known_outside:
             self.moments_checked += 1
             return known_outside
-        order = self._order()
-        path: NDArray[np.float64] | None = None
-        for n, i in enumerate(order, start=1):
+        # The moment that failed last, then the rest coarse to fine (:attr:`order`).
+        killer = self.killer
+        offset = via - self.start
+        value = known.get(killer)
+        if value is None:
+            value = known[killer] = self._moment_shortfall(via, offset, killer)
+        if value:
+            self.moments_checked += 1
+            return value
+        n = 1
+        for i in self._order_list:
+            if i == killer:
+                continue
+            n += 1
             value = known.get(i)
             if value is None:
-                if path is None:
-                    path = self.postures(via)
-                value = known[i] = self._moment_shortfall(via, path, i)
+                value = known[i] = self._moment_shortfall(via, offset, i)
             if value:
                 self.killer = i
                 self.moments_checked += n
                 return value
-        self.moments_checked += len(order)
+        self.moments_checked += n
         return 0.0
 
     def _batch_ranges(
@@ -741,16 +764,24 @@ class MovementClear(Requirement):
         return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
 
     def _moment_shortfall(
-        self, via: NDArray[np.float64], path: NDArray[np.float64], i: int
+        self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
     ) -> float:
-        """0 when moment ``i`` of the movement through ``via`` (moments ``path``, (g, 9))
-        keeps its required clearance, else the shortfall plus 1 mm [m]."""
-        clearance, reach = self._distance, self.reach
-        q = path[i]
+        """0 when moment ``i`` of the movement through ``via`` (``offset``: ``via`` less the
+        start) keeps its required clearance, else the shortfall plus 1 mm [m].
+
+        The moment (and the one before it, where its bound needs it) is computed alone, the
+        same numbers as its row of :meth:`postures`; a clearance of at least the cap
+        (:attr:`max_clearance`) meets every requirement the rule can make, so the motion
+        since the previous moment is asked about only for a moment closer than that.
+        """
+        clearance, weights, rows = self._distance, self._weights, self._main_rows
+        q = rows[i] + offset * weights[i]
         dist = clearance(q)
         if dist >= 0.0:
-            prev = path[i - 1] if i else self.start
-            if dist >= min(0.5 * float(np.abs(q - prev) @ reach), self.max_clearance):
+            if dist >= self.max_clearance:  # (min(bound, cap) <= cap <= dist)
+                return 0.0
+            prev = rows[i - 1] + offset * weights[i - 1] if i else self.start
+            if dist >= min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance):
                 return 0.0
             need = self.exact_clearance(prev, q)
             if dist >= need:
@@ -758,10 +789,10 @@ class MovementClear(Requirement):
             if self.refine_depth:
                 short = self.interval_shortfall(
                     via,
-                    float(self.u[i - 1]) if i else 0.0,
+                    self._times[i - 1] if i else 0.0,
                     prev,
                     clearance(prev) if i else self._start_clearance,
-                    float(self.u[i]),
+                    self._times[i],
                     q,
                     dist,
                     self.refine_depth,
@@ -788,12 +819,13 @@ class MovementClear(Requirement):
             kept = postures.copy()
             batch = self._batch = (postures, kept, *self._batch_ranges(kept))
         via = postures[index]
-        if not np.array_equal(batch[1][index], via):
-            return self.violation(via)
+        key = via.tobytes()
+        if batch[1][index].tobytes() != key:  # (a changed row, or only a zero's sign)
+            return self.violation(via, key=key)
         if batch[2][index]:
-            return self.violation(via, 0.0)
+            return self.violation(via, 0.0, key)
         beyond = batch[4][batch[3][index]]
-        return self.violation(via, self._carried(beyond) if beyond.max() > 1e-9 else 0.0)
+        return self.violation(via, self._carried(beyond) if beyond.max() > 1e-9 else 0.0, key)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)

@@ -58,6 +58,15 @@ def via_offset(
     return pos, vel, acc
 
 
+def compound_weights(u: float) -> tuple[float, float]:
+    """The main movement's position fraction and the via offset at one normalised time
+    ``u``: ``main_fraction(u)[0]`` and ``via_offset(u)[0]``, bit for bit (the same
+    operations), without their derivatives."""
+    t = math.pi * np.asarray(u, dtype=np.float64)
+    s = np.sin(t)
+    return float((t - s * np.cos(t)) / math.pi), float(s**3)
+
+
 def fraction_1995(
     u: ArrayLike,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
