@@ -137,10 +137,13 @@ class CollisionChecker:
         self._points: dict[bytes, NDArray[np.float64]] = {}
         # (Views of the scratch data's arrays, made once.)
         self._qpos, self._xpos = self.data.qpos, self.data.xpos
+        # The bytes of the posture whose kinematics the scratch data holds (b"": unknown).
+        self._held = b""
         self._site_xpos = self.data.site_xpos
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` (the object stays at its place on the table)."""
+        self._held = b""
         self._qpos[self.qpos_adr] = posture
 
     def _collide(self, posture: NDArray[np.float64]) -> mujoco.MjData:
@@ -203,6 +206,7 @@ class CollisionChecker:
         _kinematics(m, d)
         _collision(m, d)
         self.calls += 1
+        self._held = key
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
         value = min(d.contact.dist.tolist()) if d.ncon else self.margin
@@ -278,8 +282,10 @@ class CollisionChecker:
         MuJoCo's kinematics, or remembered from the last time."""
         points = self._points.get(key)
         if points is None:
-            self._qpos[self.qpos_adr] = posture
-            mujoco.mj_kinematics(self.model, self.data)
+            if key != self._held:  # (else the scratch data holds its kinematics already)
+                self._qpos[self.qpos_adr] = posture
+                _kinematics(self.model, self.data)
+                self._held = key
             points = np.concatenate(
                 (self._xpos[self._arm_bodies], self._site_xpos[self._arm_sites])
             )

@@ -1,0 +1,186 @@
+"""The movement check's fast path answers as its rule applied to the whole path (real MuJoCo).
+
+The check computes only the moments it examines, each alone; skips the motion bound for a
+moment at least the cap away from everything; keeps the last interval's motion; and reads the
+chain's points from the scratch data when it already holds that posture's kinematics.  Each
+must change nothing: the same values, bit for bit, the same moment that failed last and the
+same number of MuJoCo collision queries as the rule written out over :meth:`postures`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prehension.collision import CollisionChecker
+from prehension.grasp import MovementClear, repelled_via
+from prehension.movement import compound_weights, main_fraction, via_offset
+from prehension.planner import Planner, PlannerParams
+from prehension.scene import Cylinder, compose
+
+
+@pytest.fixture(scope="module")
+def fig11():
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.04), [Cylinder(pos=(-0.04, 0.40), diameter=0.024)]
+    )
+    plan = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene)
+    return scene, plan
+
+
+def _rule(clear: MovementClear, via: np.ndarray) -> float:
+    """The movement rule written out over the whole path (moment that failed last first, then
+    coarse to fine), with the check's public steps; moves ``clear.killer`` as the check does."""
+    outside = clear._outside(via)
+    if outside:
+        return outside
+    path = clear.postures(via)
+    distance = clear._distance
+    order = [clear.killer, *[i for i in clear.order.tolist() if i != clear.killer]]
+    for i in order:
+        q = path[i]
+        dist = distance(q)
+        if dist >= 0.0:
+            prev = path[i - 1] if i else clear.start
+            if dist >= clear.bound_clearance(prev, q):
+                continue
+            need = clear.exact_clearance(prev, q)
+            if dist >= need:
+                continue
+            if clear.refine_depth:
+                short = clear.interval_shortfall(
+                    via,
+                    float(clear.u[i - 1]) if i else 0.0,
+                    prev,
+                    distance(prev) if i else max(0.0, distance(clear.start)),
+                    float(clear.u[i]),
+                    q,
+                    dist,
+                    clear.refine_depth,
+                )
+                if short <= 0.0:
+                    continue
+                need = dist + short
+        else:
+            need = 0.0
+        clear.killer = i
+        return float(need - dist + 0.001)
+    return 0.0
+
+
+@pytest.mark.parametrize(
+    ("cap", "depth", "grip"), [(0.005, 3, False), (0.0, 0, False), (0.005, 1, True)]
+)
+def test_the_check_answers_as_its_rule_over_the_whole_path(fig11, cap, depth, grip) -> None:
+    """Random vias (near the start, near the plan's via, anywhere in the ranges), each checked
+    from a random moment that failed last: the fast check and the rule over the whole path
+    give the same value bit for bit, move the moment that failed last alike and make the same
+    MuJoCo queries (two checkers, each asked the same sequence)."""
+    scene, plan = fig11
+    arm = scene.arm
+    fast_checker, rule_checker = CollisionChecker(scene), CollisionChecker(scene)
+
+    def check(checker: CollisionChecker) -> MovementClear:
+        return MovementClear(checker, arm, scene.start, plan.goal, 100, cap, depth, grip)
+
+    rule = check(rule_checker)
+    rng = np.random.default_rng(21)
+    vias = np.vstack(
+        [
+            np.clip(scene.start + rng.normal(0.0, 0.05, (60, 9)), arm.lower, arm.upper),
+            np.clip(plan.via + rng.normal(0.0, 0.03, (60, 9)), arm.lower, arm.upper),
+            rng.uniform(arm.lower, arm.upper, (30, 9)),
+            plan.via[None, :],
+        ]
+    )
+    failed = clear = 0
+    for via in vias:
+        if rng.random() < 0.3:
+            rule.killer = int(rng.integers(0, 100))
+        fresh = check(fast_checker)  # (a check that knows nothing of this via yet)
+        fresh.killer = rule.killer
+        calls = fast_checker.calls, rule_checker.calls
+        got = fresh.violation(via.copy())
+        want = _rule(rule, via.copy())
+        assert np.float64(got).tobytes() == np.float64(want).tobytes()
+        assert fresh.killer == rule.killer
+        assert fast_checker.calls - calls[0] == rule_checker.calls - calls[1]
+        failed += got > 0.0
+        clear += got == 0.0
+    assert failed > 50 and clear > 0
+
+
+def test_a_moment_computed_alone_is_its_row_of_the_path(fig11) -> None:
+    """The posture of a moment computed alone (as the check computes it) and by
+    :meth:`MovementClear.moment` equals its row of :meth:`MovementClear.postures`, bit for
+    bit; the compound weights at one time equal those of the profiles' vector functions."""
+    scene, plan = fig11
+    clear = MovementClear(CollisionChecker(scene), scene.arm, scene.start, plan.goal, 100)
+    rng = np.random.default_rng(5)
+    for via in np.clip(
+        plan.via + rng.normal(0.0, 0.2, (20, 9)), scene.arm.lower, scene.arm.upper
+    ):
+        path = clear.postures(via)
+        offset = via - clear.start
+        for i in range(len(path)):
+            alone = clear._main_rows[i] + offset * clear._weights[i]
+            assert alone.tobytes() == path[i].tobytes() == clear.moment(via, i).tobytes()
+    for u in [*rng.random(200).tolist(), *(np.arange(1, 201) / 200).tolist(), 0.0, 1.0]:
+        m, b = compound_weights(u)
+        assert m == float(main_fraction(u)[0]) and b == float(via_offset(u)[0])
+
+
+def test_chain_points_read_after_a_query_are_fresh_kinematics(fig11) -> None:
+    """The chain's points read from the scratch data that a clearance query left (no
+    kinematics of their own) equal those of a checker that computes them afresh, whatever
+    query came before (clearance, the grip distance, a gradient, the closest pair, a posture
+    set directly)."""
+    scene, plan = fig11
+    arm = scene.arm
+    used, alone = CollisionChecker(scene), CollisionChecker(scene)
+    rng = np.random.default_rng(8)
+    postures = np.clip(plan.via + rng.normal(0.0, 0.3, (80, 9)), arm.lower, arm.upper)
+    skipped = 0
+    for t, q in enumerate(postures):
+        other = postures[(t * 7) % len(postures)]
+        kind = t % 5
+        if kind == 0:
+            used.clearance(q)
+        elif kind == 1:
+            used.min_distance(q)
+        elif kind == 2:
+            used.clearance_gradient(q, 1e-4)
+        elif kind == 3:
+            used.closest(q)
+        else:
+            used.set_posture(other)
+        skipped += q.tobytes() == used._held
+        got = used.displacement(other, q)
+        alone._points.clear()
+        alone._last_displacement = (b"", 0.0)
+        alone._held = b""
+        assert got == alone.displacement(other, q)
+    assert skipped > 10
+
+
+def test_a_repelled_via_is_that_of_a_fresh_check(fig11) -> None:
+    """The via pushed along MuJoCo's distance gradient is the same, bit for bit, from a check
+    that has been asked about other vias before (its kept verdicts, its last motion, the
+    scratch data's state) as from a fresh one."""
+    scene, plan = fig11
+    arm = scene.arm
+    p = PlannerParams()
+    used_checker = CollisionChecker(scene)
+    used = MovementClear(used_checker, arm, scene.start, plan.goal, 100, p.moment_clearance, 3)
+    rng = np.random.default_rng(3)
+    for t in range(6):
+        for via in np.clip(scene.start + rng.normal(0.0, 0.1, (20, 9)), arm.lower, arm.upper):
+            used.violation(via)
+        fresh = MovementClear(
+            CollisionChecker(scene), arm, scene.start, plan.goal, 100, p.moment_clearance, 3
+        )
+        fresh.killer = used.killer
+        start = np.clip(scene.start + rng.normal(0.0, 0.05, 9), arm.lower, arm.upper)
+        got = repelled_via(used, arm.lower, arm.upper, iterations=10, via=start)
+        want = repelled_via(fresh, arm.lower, arm.upper, iterations=10, via=start)
+        assert got.tobytes() == want.tobytes()
