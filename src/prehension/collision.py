@@ -273,7 +273,7 @@ class CollisionChecker:
         pa, pb = self._chain_points(a, ka), self._chain_points(b, kb)
         diff = pb - pa
         diff *= diff
-        value = math.sqrt(float(diff.sum(axis=1).max()))
+        value = math.sqrt(max(diff.sum(axis=1).tolist()))
         self._last_displacement = (key, value)
         return value
 

@@ -612,7 +612,10 @@ class MovementClear(Requirement):
         if last[0] == key:
             return last[1]
         move = self.checker.displacement(prev, q, ka, kb)
-        turn = float(np.abs(np.cumsum(q - prev)).max())
+        # (The largest magnitude of the running sums as their largest or their negated
+        # smallest: the same number as NumPy's reduction, for less.)
+        sums = np.cumsum(q - prev).tolist()
+        turn = max(max(sums), -min(sums))
         value = move + 0.04 * turn
         self._last_motion = (key, value)
         return value
@@ -1013,5 +1016,6 @@ def repelled_via(
             break
         need = clear.exact_clearance(clear.moment(via, i - 1), q) + 0.001
         step = (need - dist) * grad / norm2 / weight
-        via = np.clip(via + np.clip(step, -0.3, 0.3), lower, upper)
+        # (np.clip's numbers, from the two elementwise bounds: cheaper for one posture.)
+        via = np.minimum(np.maximum(via + np.minimum(np.maximum(step, -0.3), 0.3), lower), upper)
     return via
