@@ -133,6 +133,8 @@ class CollisionChecker:
         # never changes: the object stays at its place), the last one of displacement.
         self._memo: dict[bytes, float] = {}
         self._last_displacement: tuple[bytes, float] = (b"", 0.0)
+        # How far each joint's turn by a gradient's step may move any point, by step.
+        self._turn_reach: dict[float, NDArray[np.float64]] = {}
         # The chain's points (joints, tips, pads) at postures asked about by displacement.
         self._points: dict[bytes, NDArray[np.float64]] = {}
         # (Views of the scratch data's arrays, made once.)
@@ -230,23 +232,25 @@ class CollisionChecker:
         """
         q = np.asarray(posture, dtype=np.float64)
         d = self._collide(q)
-        # How far past the smallest distance each joint's turn may reach.
-        limit = 2.0 * abs(eps) * self._reach + 1e-9  # (9,)
+        # How far past the smallest distance each joint's turn may reach (9,).
+        reach = self._turn_reach.get(eps)
+        if reach is None:
+            reach = self._turn_reach[eps] = 2.0 * abs(eps) * self._reach + 1e-9
         if d.ncon:
             contact = d.contact
             near = contact.dist
             dist = min(near.tolist())
-            limit += dist
+            limit = reach + dist
             geom = contact.geom
             moved = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]  # (9, ncon)
             close = (moved & (near <= limit[:, None])).any(axis=1)
-            skip = ~close & (limit < self.margin)
+            asked = np.flatnonzero(close | (limit >= self.margin)).tolist()
         else:
             dist = self.margin
-            skip = np.zeros(len(q), dtype=bool)
+            asked = list(range(len(q)))
         self._memo.setdefault(q.tobytes(), dist)
         grad = np.zeros(len(q))
-        for j in np.flatnonzero(~skip).tolist():
+        for j in asked:
             dq = q.copy()
             dq[j] += eps
             grad[j] = (self.clearance(dq) - dist) / eps

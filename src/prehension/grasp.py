@@ -588,7 +588,8 @@ class MovementClear(Requirement):
         """Posture at moment ``i`` (0 .. g-1; -1 is the start) of the movement through ``via``."""
         if i < 0:
             return self.start
-        return np.asarray(self.start + self.span * self.main[i] + (via - self.start) * self.via[i])
+        # (The main part's row plus the via's: the same numbers as the row of postures.)
+        return np.asarray(self._main_rows[i] + (via - self.start) * self._weights[i])
 
     def bound_clearance(self, prev: NDArray[np.float64], q: NDArray[np.float64]) -> float:
         """Cheap, conservative required clearance [m] between two consecutive moments.
@@ -753,7 +754,7 @@ class MovementClear(Requirement):
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
         if (
-            max((high - self.upper).max(), (self.lower - low).max()) > 1e-9 - 1e-12
+            float(np.maximum(high - self.upper, self.lower - low).max()) > 1e-9 - 1e-12
             and (path := self.postures(via)) is not None
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
