@@ -117,9 +117,7 @@ def test_a_moment_computed_alone_is_its_row_of_the_path(fig11) -> None:
     scene, plan = fig11
     clear = MovementClear(CollisionChecker(scene), scene.arm, scene.start, plan.goal, 100)
     rng = np.random.default_rng(5)
-    for via in np.clip(
-        plan.via + rng.normal(0.0, 0.2, (20, 9)), scene.arm.lower, scene.arm.upper
-    ):
+    for via in np.clip(plan.via + rng.normal(0.0, 0.2, (20, 9)), scene.arm.lower, scene.arm.upper):
         path = clear.postures(via)
         offset = via - clear.start
         for i in range(len(path)):
@@ -173,7 +171,7 @@ def test_a_repelled_via_is_that_of_a_fresh_check(fig11) -> None:
     used_checker = CollisionChecker(scene)
     used = MovementClear(used_checker, arm, scene.start, plan.goal, 100, p.moment_clearance, 3)
     rng = np.random.default_rng(3)
-    for t in range(6):
+    for _ in range(6):
         for via in np.clip(scene.start + rng.normal(0.0, 0.1, (20, 9)), arm.lower, arm.upper):
             used.violation(via)
         fresh = MovementClear(
