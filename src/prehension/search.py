@@ -197,8 +197,8 @@ def draw_shells(
     fixed = column == len(groups)
     if reachable and fixed.any():  # joints that do not move keep the centre's angle
         reachable = bool((first[fixed] <= 0).all() and (last[fixed] >= 0).all())
-    lo = np.array([int(first[g].max()) for g in groups], dtype=np.int64)
-    hi = np.array([int(last[g].min()) for g in groups], dtype=np.int64)
+    lo = [int(first[g].max()) for g in groups]
+    hi = [int(last[g].min()) for g in groups]
     drawn, sizes, ties = [], [], []
     for k in range(1, deadline + 1):
         if in_range:
@@ -208,10 +208,14 @@ def draw_shells(
         if not reachable:
             offsets = offsets[:0]
         else:  # the rows within every limit (only the dimensions a limit cuts are tested)
-            cut = np.flatnonzero((lo > -k) | (hi < k))
-            if len(cut):
-                part = offsets[:, cut]
-                offsets = offsets[((part >= lo[cut]) & (part <= hi[cut])).all(axis=1)]
+            keep = None
+            for d in range(len(groups)):
+                if lo[d] > -k or hi[d] < k:
+                    col = offsets[:, d]
+                    ok = (col >= lo[d]) & (col <= hi[d])
+                    keep = ok if keep is None else keep & ok
+            if keep is not None:
+                offsets = offsets[keep]
         if len(offsets):
             drawn.append(offsets)
             ties.append(rng.random(len(offsets)))
