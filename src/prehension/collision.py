@@ -42,6 +42,9 @@ _MARGIN_PROBE = """<mujoco><worldbody>
 <body pos="0.215 0 0"><freejoint/><geom type="sphere" size="0.1" margin="0.01"/></body>
 </worldbody></mujoco>"""
 
+#: MuJoCo's kinematics and collision pass, looked up once.
+_kinematics, _collision = mujoco.mj_kinematics, mujoco.mj_collision
+
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
 _MEMO_SIZE = 8192
@@ -131,15 +134,20 @@ class CollisionChecker:
         # never changes: the object stays at its place), the last one of displacement.
         self._memo: dict[bytes, float] = {}
         self._last_displacement: tuple[bytes, float] = (b"", 0.0)
+        # How far each joint's turn by a gradient's step may move any point, by step.
+        self._turn_reach: dict[float, NDArray[np.float64]] = {}
         # The chain's points (joints, tips, pads) at postures asked about by displacement.
         self._points: dict[bytes, NDArray[np.float64]] = {}
         # (Views of the scratch data's arrays, made once.)
         self._qpos, self._xpos = self.data.qpos, self.data.xpos
         self._hand_qpos = self.hand_data.qpos
+        # The bytes of the posture whose kinematics the scratch data holds (b"": unknown).
+        self._held = b""
         self._site_xpos = self.data.site_xpos
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` (the object stays at its place on the table)."""
+        self._held = b""
         self._qpos[self.qpos_adr] = posture
 
     def _collide(self, posture: NDArray[np.float64]) -> mujoco.MjData:
@@ -192,16 +200,23 @@ class CollisionChecker:
         # moment that failed again, to push the via away from it, and the movement's moments
         # once more for its smallest distance).
         key = np.asarray(posture, dtype=np.float64).tobytes()
-        value = self._memo.get(key)
+        memo = self._memo
+        value = memo.get(key)
         if value is not None:
             return value
-        d = self._collide(posture)
+        # (:meth:`_collide` written out: this is the movement checks' inner loop.)
+        self._qpos[self.qpos_adr] = posture
+        d, m = self.data, self.model
+        _kinematics(m, d)
+        _collision(m, d)
+        self.calls += 1
+        self._held = key
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
         value = min(d.contact.dist.tolist()) if d.ncon else self.margin
-        if len(self._memo) >= _MEMO_SIZE:
-            self._memo.clear()
-        self._memo[key] = value
+        if len(memo) >= _MEMO_SIZE:
+            memo.clear()
+        memo[key] = value
         return value
 
     def clearance_gradient(
@@ -219,38 +234,52 @@ class CollisionChecker:
         """
         q = np.asarray(posture, dtype=np.float64)
         d = self._collide(q)
-        # How far past the smallest distance each joint's turn may reach.
-        limit = 2.0 * abs(eps) * self._reach + 1e-9  # (9,)
+        # How far past the smallest distance each joint's turn may reach (9,).
+        reach = self._turn_reach.get(eps)
+        if reach is None:
+            reach = self._turn_reach[eps] = 2.0 * abs(eps) * self._reach + 1e-9
         if d.ncon:
             contact = d.contact
             near = contact.dist
             dist = min(near.tolist())
-            limit += dist
+            limit = reach + dist
             geom = contact.geom
             moved = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]  # (9, ncon)
             close = (moved & (near <= limit[:, None])).any(axis=1)
-            skip = ~close & (limit < self.margin)
+            asked = np.flatnonzero(close | (limit >= self.margin)).tolist()
         else:
             dist = self.margin
-            skip = np.zeros(len(q), dtype=bool)
+            asked = list(range(len(q)))
         self._memo.setdefault(q.tobytes(), dist)
         grad = np.zeros(len(q))
-        for j in np.flatnonzero(~skip).tolist():
+        for j in asked:
             dq = q.copy()
             dq[j] += eps
             grad[j] = (self.clearance(dq) - dist) / eps
         return dist, grad
 
-    def displacement(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    def displacement(
+        self,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        ka: bytes | None = None,
+        kb: bytes | None = None,
+    ) -> float:
         """Largest distance [m] that any joint, tip or pad of the arm moves between postures
-        ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query)."""
-        ka = np.asarray(a, dtype=np.float64).tobytes()
-        kb = np.asarray(b, dtype=np.float64).tobytes()
+        ``a`` and ``b`` (MuJoCo's forward kinematics; no collision query); ``ka``, ``kb``:
+        their bytes, where the caller already has them."""
+        if ka is None:
+            ka = np.asarray(a, dtype=np.float64).tobytes()
+        if kb is None:
+            kb = np.asarray(b, dtype=np.float64).tobytes()
         key = ka + kb
-        if key == self._last_displacement[0]:
-            return self._last_displacement[1]
+        last = self._last_displacement
+        if key == last[0]:
+            return last[1]
         pa, pb = self._chain_points(a, ka), self._chain_points(b, kb)
-        value = float(np.sqrt(((pb - pa) ** 2).sum(axis=1).max()))
+        diff = pb - pa
+        diff *= diff
+        value = math.sqrt(max(diff.sum(axis=1).tolist()))
         self._last_displacement = (key, value)
         return value
 
@@ -259,8 +288,10 @@ class CollisionChecker:
         MuJoCo's kinematics, or remembered from the last time."""
         points = self._points.get(key)
         if points is None:
-            self._qpos[self.qpos_adr] = posture
-            mujoco.mj_kinematics(self.model, self.data)
+            if key != self._held:  # (else the scratch data holds its kinematics already)
+                self._qpos[self.qpos_adr] = posture
+                _kinematics(self.model, self.data)
+                self._held = key
             points = np.concatenate(
                 (self._xpos[self._arm_bodies], self._site_xpos[self._arm_sites])
             )
