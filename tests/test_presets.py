@@ -218,3 +218,6 @@ def test_every_reading_runs_and_changes_what_it_names(tmp_path: Path) -> None:
             frac = r[f"fig4_{joint}_reverses"]
             assert (frac is None) == (r["fig4"] == 0.0)
             assert frac is None or 0.0 <= frac <= 1.0
+    for d in data["via_search"]["fig4_digit_only"]:  # the preset's clear Fig. 4 movements
+        assert 0 <= d["digit_only_vias_clear"] <= d["samples"]
+        assert 0 <= d["moments_no_digit_posture_clears"] <= d["colliding_moments"]

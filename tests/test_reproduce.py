@@ -86,6 +86,31 @@ def test_table2_analysis_recovers_lines_and_slope_on_grain() -> None:
     assert line["r2"] > 0.99
 
 
+def test_table2_mechanism_rows_locate_the_infeasible_objects() -> None:
+    """The infeasible plans' objects: their median distance from the shoulder, beside all
+    objects', as a reference row (not a verdict); no row where every plan is feasible."""
+    from prehension.model import Arm
+    from prehension.reproduction.feasibility import shoulder_distance_rows, shoulder_distances
+
+    sx, sy = Arm.load().shoulder_xy
+    rows = [
+        {
+            "task": {"grain": g, "x": sx, "y": sy + r, "diameter": r / 6.0},
+            "result": {"feasible": not (g == 0.05 and r < 0.35), "max_aperture_cm": 100 * r},
+        }
+        for g in (0.01, 0.05)
+        for r in (0.30, 0.32, 0.40, 0.50, 0.60)
+    ]
+    near = shoulder_distances(rows)
+    assert set(near) == {0.05}
+    assert near[0.05]["infeasible"] == pytest.approx(31.0)
+    assert near[0.05]["all"] == pytest.approx(40.0)
+    out = analyse_table2(rows)
+    assert "shoulder_distance_cm_median" not in out["grains"]["0.01"]
+    (row,) = shoulder_distance_rows("0.05", out["grains"]["0.05"])
+    assert row["ours"] == "31 / 40" and row["verdict"].startswith("not measurable")
+
+
 def test_table2_tasks_cover_the_region_and_share_objects_across_grains() -> None:
     tasks = table2_tasks(50, seed=3)
     assert len(tasks) == 150 and len({t["task_id"] for t in tasks}) == 150

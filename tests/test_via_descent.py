@@ -112,3 +112,32 @@ def test_physical_preset_keeps_the_sampled_via() -> None:
     assert not PlannerParams.physical().via_exchange
     assert not PlannerParams.article().via_exchange
     assert PlannerParams.article(via_exchange=True).via_exchange
+
+
+def test_the_digits_alone_cannot_clear_the_fig4_movement() -> None:
+    """The mechanism behind Fig. 4's digit rows under the article preset: the straight
+    movement runs into the object late, where eq. 14's via share is small, so no digit-only
+    via clears it while the planner's (arm) via does; the digits' via offsets are cut."""
+    from prehension.model import ARM_JOINTS, FINGER_JOINTS
+    from prehension.reproduction.feasibility import digit_only_clearance
+
+    scene = _fig4()
+    planner = Planner(PlannerParams.article(), rng=np.random.default_rng(0))
+    plan = planner.plan(scene)
+    assert plan.feasible
+    checker = planner.checker(scene)
+    out = digit_only_clearance(checker, plan, 200, np.random.default_rng(3))
+    assert out["colliding_moments"] > 0 and out["samples"] == 200
+    first, last = out["colliding_pct"]
+    assert 50.0 <= first <= last < 100.0  # the last part of the movement
+    assert all(0.0 <= w < 1.0 for w in out["via_weight"])
+    assert 0 < out["moments_no_digit_posture_clears"] <= out["colliding_moments"]
+    assert out["digit_only_vias_clear"] == 0
+    # The planner's via, which moves the arm, does clear it; its digit offsets are cut.
+    clear = MovementClear(
+        checker, scene.arm, plan.start, plan.goal, plan.moments_checked, 0.0, refine_depth=0
+    )
+    assert clear.check(plan.via)
+    offset = np.abs(plan.via - plan.start)
+    assert offset[list(ARM_JOINTS)].max() > np.radians(10.0)
+    assert not clear.check(np.where(np.isin(np.arange(9), FINGER_JOINTS), plan.via, plan.start))

@@ -194,5 +194,11 @@ NOTE = (
     "the next 20 seeds (different random memories and shell samples). Whether the hand "
     "opens wider than the object depends on whether the cheapest clear via moves the "
     "digits: the via is as close to the start as the movement allows (constraint 7b), and "
-    "from the home posture the hand is already open 3.8 cm."
+    "from the home posture the hand is already open 3.8 cm. The digits alone cannot make "
+    "this movement clear (the via-search mechanism section counts it): the straight "
+    "movement runs into the object in its last third, where the via term's share of its "
+    "offset (eq. 14) is small, and at some of those moments the arm's path puts the hand "
+    "into the object whatever the digits do, so the clear via is an arm detour and the "
+    "index needs no back-and-forth, unlike the article's, whose fingers move more than the "
+    "thumb to avoid the object."
 )

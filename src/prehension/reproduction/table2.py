@@ -23,6 +23,7 @@ from prehension.reproduction.common import (
     save_figure,
     write_json,
 )
+from prehension.reproduction.feasibility import shoulder_distance_rows, shoulder_distances
 from prehension.reproduction.fits import _cmp, _fit, _fmt, _verdict, feasible_fraction, fit_line
 
 
@@ -113,6 +114,7 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
                 )
         else:
             infeasible[g] = infeasible.get(g, 0) + 1
+    reach = shoulder_distances(rows)
     grains: dict[str, Any] = {}
     pts_g, pts_s = [], []
     for g in sorted(set(by_grain) | set(infeasible)):
@@ -141,6 +143,8 @@ def analyse_table2(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         if len(every) >= 2:
             # For reference only: the best attempts of infeasible plans included.
             entry["all_attempts"] = _fit(every[:, 0].tolist(), every[:, 1].tolist())
+        if g in reach:  # the mechanism behind the infeasible plans: where their objects lie
+            entry["shoulder_distance_cm_median"] = reach[g]
         art = ARTICLE_TABLE2.get(round(g, 2))
         if art is not None:
             entry["article"] = {"slope": art[0], "intercept": art[1], "r2": art[2]}
@@ -281,6 +285,7 @@ def _compare_table2(d: dict[str, Any]) -> list[dict[str, Any]]:
                 ),
             )
         )
+        out += shoulder_distance_rows(g, e)
         fa = e.get("final_aperture_on_size")
         if fa:
             out.append(
@@ -395,5 +400,9 @@ NOTE = (
     "then overlap the object at the goal and most movements to it are not clear; coupling the "
     "digits does not loosen the fit either). In the article the coarse grain made the fit "
     "looser; in ours it moves the hand off the object instead. The physical preset's goal is off "
-    "the lattice (`refine`): the grain hardly changes its fits."
+    "the lattice (`refine`): the grain hardly changes its fits. The plans with no clear "
+    "movement tend to be of objects nearer the shoulder (the distance rows, clearest at .01 "
+    "and .05): the arm, bent "
+    "there, carries the forearm and the palm across the object, and the detour needs large "
+    "elbow and shoulder offsets that the sampled via shells (64 postures each) seldom hold."
 )
