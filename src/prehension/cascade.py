@@ -30,9 +30,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from prehension.grasp import backout_steps
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, Arm
 from prehension.movement import Trajectory
+from prehension.via_candidates import backout_steps
 
 
 class _Found(Protocol):

@@ -211,7 +211,7 @@ def sampled_goals(
     least 15 degrees apart.
     """
     from prehension.collision import CollisionChecker
-    from prehension.grasp import GraspOnTarget
+    from prehension.goal_requirements import GraspOnTarget
     from prehension.grasp_axes import grasp_options
     from prehension.model import ARM_JOINTS, FINGER_JOINTS
     from prehension.refine import arm_family, on_axis, refine_hand

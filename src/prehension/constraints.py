@@ -11,8 +11,8 @@ are computed lazily, best candidates first, exactly as the article's self-termin
 would rank them.
 
 A user writes a new task by subclassing :class:`Constraint` (see
-:class:`prehension.grasp.PointAt` for the 1995 pointing task) and listing the constraints in a
-:class:`Hierarchy`; the search (:mod:`prehension.search`) does not change.
+:class:`prehension.goal_requirements.PointAt` for the 1995 pointing task) and listing the
+constraints in a :class:`Hierarchy`; the search (:mod:`prehension.search`) does not change.
 """
 
 from __future__ import annotations

@@ -109,11 +109,12 @@ class PlannerParams:
             the goal [m], in [0, 0.011] (a precision grip: only the pads meet the object;
             :class:`~prehension.collision.CollisionChecker`); 0 is the article's plain
             overlap test.
-        via_approach: add the "approach" vias (:func:`~prehension.grasp.approach_vias`: the
-            hand comes in along its own axis, open) to the via retrieval candidates.
+        via_approach: add the "approach" vias
+            (:func:`~prehension.via_candidates.approach_vias`: the hand comes in along its own
+            axis, open) to the via retrieval candidates.
         via_repelled: add the via pushed along MuJoCo's distance gradient
-            (:func:`~prehension.grasp.repelled_via`) to the via retrieval candidates, and push
-            the least colliding via once more when no clear via was found.
+            (:func:`~prehension.via_candidates.repelled_via`) to the via retrieval candidates,
+            and push the least colliding via once more when no clear via was found.
         via_digits: the via posture moves the digits too (the article's Figs. 3, 4 and 6:
             the fingers' back-and-forth makes the aperture overshoot); ``False`` searches the
             via over shoulder, elbow and wrist only, the digits moving straight to the goal.
@@ -121,8 +122,8 @@ class PlannerParams:
             the previous moment (half of it) [m], in [0, 0.05]; 0 is the article's overlap
             check at each moment.
         moment_halvings: how many times the interval before a clear but close moment may be
-            halved to prove it clear (:class:`~prehension.grasp.MovementClear`), in [0, 10];
-            0 checks the moments alone.
+            halved to prove it clear (:class:`~prehension.movement_check.MovementClear`), in
+            [0, 10]; 0 checks the moments alone.
         min_moments: fewest moments checked along a movement when ``via_moments`` is
             ``None``, in [1, 100000]: the moments are max(g, ``min_moments``); 1 is the
             article's g moments.

@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from prehension.constraints import Hierarchy
-from prehension.grasp import BodyClear, GraspOnTarget, TravelCost
+from prehension.costs import TravelCost
+from prehension.goal_requirements import BodyClear, GraspOnTarget
 from prehension.model import FINGER_JOINTS, Arm
 
 

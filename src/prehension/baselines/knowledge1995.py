@@ -22,7 +22,7 @@ tasks (58 with the defaults).
 
 Two tasks:
 
-* :meth:`Knowledge1995.point`: any contact point of :class:`~prehension.grasp.PointAt`
+* :meth:`Knowledge1995.point`: any contact point of :class:`~prehension.goal_requirements.PointAt`
   (wrist, tips, pads) to a target location, the 1995 pointing task;
 * :meth:`Knowledge1995.plan`: the grasp, adapted: two contact points, each pad to its side of
   the object (:func:`~prehension.baselines.base.pad_targets`, on the candidate's own pad line),
@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 from prehension import validation as v
 from prehension.baselines.base import BaselinePlan, BaselinePlanner, pad_targets
 from prehension.costs import displacement_deg, travel_cost
-from prehension.grasp import PointAt
+from prehension.goal_requirements import PointAt
 from prehension.model import Arm
 from prehension.movement import SECONDS_PER_UNIT, Trajectory
 from prehension.scene import Scene
@@ -205,7 +205,8 @@ class Knowledge1995(BaselinePlanner):
         self, start: NDArray[np.float64], point: str, target: NDArray[np.float64]
     ) -> BaselinePlan:
         """The 1995 pointing task: bring contact point ``point`` (a
-        :class:`~prehension.grasp.PointAt` name) to ``target`` (x, y) [m] from ``start``."""
+        :class:`~prehension.goal_requirements.PointAt` name) to ``target`` (x, y) [m] from
+        ``start``."""
         t0 = time.perf_counter()
         start = v.vector("start", start, 9)
         tgt = v.vector("target", target, 2)

@@ -122,9 +122,9 @@ def digit_only_clearance(
         ``moments_no_digit_posture_clears`` and ``colliding_moments`` (counts) and
         ``digit_only_vias_clear`` (of ``samples``).
     """
-    from prehension.grasp import MovementClear
     from prehension.model import FINGER_JOINTS
     from prehension.movement import via_offset
+    from prehension.movement_check import MovementClear
 
     arm = checker.scene.arm
     fingers = list(FINGER_JOINTS)

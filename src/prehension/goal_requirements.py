@@ -1,0 +1,307 @@
+"""Requirements on the goal posture: the hand's (article constraints 1, 2 and 5), the whole
+body's (constraint 4) and the 1995 pointing task's.
+
+The hand's goal is found before the arm's (constraints 1-3 act on the digits, 4-6 on
+shoulder, elbow and wrist; the costs, constraints 3 and 6, are
+:class:`prehension.costs.TravelCost`).  Collision levels ask MuJoCo
+(:mod:`prehension.collision`); the others use the article's planar forward kinematics
+(equation 2, :meth:`prehension.model.Arm.planar`), the pads computed once per batch
+(:mod:`prehension.pads_memo`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.collision import CollisionChecker
+from prehension.constraints import Requirement
+from prehension.model import Arm
+from prehension.pads_memo import batch_pads, pads_context, rows_pads
+
+#: Lazy hand checks of a batch that place the object for their candidate alone; later ones
+#: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
+_ROWS_ALONE = 8
+
+#: ... or, in a larger batch (many shells judged at once), one check per this many rows.
+_ROWS_PER_CALL = 256
+
+
+class HandClear(Requirement):
+    """Constraint 1: the hand at its goal neither overlaps itself nor the object.
+
+    The object is placed between the pads (its grasp axis along the pad line), wherever the
+    start posture's arm holds the hand, so only the hand's shape matters.  Constraint 5 lets
+    either pad take either contact; for an object whose section differs turned half a turn
+    about the grasp point, ``either_way`` also places it turned so, and the hand is clear
+    when it is clear of either placement (the arm's body check then judges the real one).
+
+    Args:
+        checker: MuJoCo queries for the scene.
+        arm: the arm's kinematics.
+        object_axis: direction of the object's grasp width in its own frame [rad].
+        clearance: distance the hand must keep [m] (negative: penetration allowed).
+        offset: the grasp point in the object's frame (x, y) [m]; ``None`` is its origin.
+        either_way: judge the object placed both ways between the pads, the smaller miss.
+    """
+
+    name = "hand clear of object and itself"
+    expensive = True
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        arm: Arm,
+        object_axis: float = 0.0,
+        clearance: float = 0.0005,
+        offset: NDArray[np.float64] | None = None,
+        either_way: bool = False,
+    ) -> None:
+        self.checker = checker
+        self.arm = arm
+        self.axis = object_axis
+        self.either_way = either_way
+        self.clearance = clearance
+        self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
+        # The batch last asked about, how often, and its placements once computed for all.
+        self._batch: list[Any] | None = None
+
+    def _placements(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Where the object goes for each posture (or each of ``rows``, as within the whole
+        batch): the pads' midpoint (n, 2) and a yaw (n,)."""
+        if rows is None:
+            index, thumb = batch_pads(self.arm, postures)
+        else:
+            index, thumb = rows_pads(self.arm, postures, rows)
+        mid = 0.5 * (index + thumb)
+        line = thumb - index
+        yaw = np.angle(line) - self.axis
+        xy = np.stack((mid.real, mid.imag), axis=-1)
+        if self.offset is not None:  # the grasp point lies off the object's origin
+            c, s = np.cos(yaw), np.sin(yaw)
+            ox, oy = self.offset
+            xy = xy - np.stack((c * ox - s * oy, s * ox + c * oy), axis=-1)
+        return xy, yaw
+
+    def _distance(self, q: NDArray[np.float64], mid: NDArray[np.float64], yaw: float) -> float:
+        miss = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
+        if miss == 0.0 or not self.either_way:
+            return miss
+        # The other way: the object turned half a turn about the grasp point.
+        if self.offset is not None:
+            c, s = np.cos(yaw), np.sin(yaw)
+            ox, oy = self.offset
+            mid = mid + 2.0 * np.array([c * ox - s * oy, s * ox + c * oy])
+        turned = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw + np.pi))
+        return min(miss, turned)
+
+    def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
+        # The placement of this candidate alone, as within the whole batch; once a batch has
+        # been asked about more than a few times (a wide object: many hands touch it), the
+        # placements of all its candidates at once.
+        batch = self._batch
+        if batch is None or batch[0] is not postures:
+            batch = self._batch = [postures, 0, None]
+        batch[1] += 1
+        if batch[2] is None and batch[1] > max(_ROWS_ALONE, len(postures) // _ROWS_PER_CALL):
+            batch[2] = self._placements(postures, np.arange(len(postures)))
+        if batch[2] is not None:
+            mid, yaw = batch[2]
+            return self._distance(postures[index], mid[index], float(yaw[index]))
+        mid, yaw = self._placements(postures, np.array([index]))
+        return self._distance(postures[index], mid[0], float(yaw[0]))
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        mid, yaw = self._placements(postures)
+        return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
+
+    batch_context = pads_context
+
+
+class _PadsRequirement(Requirement):
+    """A requirement on where the two pads lie, valued from their positions (the batch's
+    pads, memoised); ``ranked``: every value satisfies it, the smallest miss wins."""
+
+    arm: Arm
+    ranked: bool
+
+    def satisfied(self, values: NDArray[np.float64]) -> NDArray[np.bool_]:
+        if self.ranked:
+            return np.ones(np.shape(values), dtype=bool)
+        return super().satisfied(values)
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._values(*batch_pads(self.arm, postures))
+
+    batch_context = pads_context
+
+    def evaluate_rows(
+        self, postures: NDArray[np.float64], rows: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        return self._values(*rows_pads(self.arm, postures, rows))
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+
+class ApertureMatch(_PadsRequirement):
+    """Constraint 2: the pads' distance equals the object's width, within a window.
+
+    The window is one-sided, ``[width + low, width + high]``: the pads end just clear of
+    the surface, so a grasp never starts with a pad inside the object.
+
+    Args:
+        arm: the arm's kinematics.
+        width: the object's grasp width [m].
+        low, high: the allowed excess [m].
+        ranked: rank the hands by their distance from the window and accept the best one
+            however far it misses (the article's reading: constraint 2 met as closely as the
+            lattice allows); ``False`` fails every hand outside the window.
+    """
+
+    name = "aperture equals object width"
+
+    def __init__(
+        self,
+        arm: Arm,
+        width: float,
+        low: float = 0.001,
+        high: float = 0.004,
+        ranked: bool = False,
+    ) -> None:
+        self.arm, self.width, self.low, self.high = arm, width, low, high
+        self.ranked = bool(ranked)
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
+        excess = np.abs(index - thumb) - self.width
+        return np.maximum(0.0, np.maximum(self.low - excess, excess - self.high))
+
+
+class GraspOnTarget(_PadsRequirement):
+    """Constraint 5: the wrist placed so the pads' midpoint lands on the object's centre.
+
+    For a box or a mesh the pads must also lie along the chosen grasp axis: the pad line's
+    angle off ``direction`` counts as a displacement of ``lever`` times that angle.
+
+    Args:
+        arm: the arm's kinematics.
+        centre: the object's centre, or the grasp axis's grasp point (x, y) [m].
+        tolerance: allowed distance [m].
+        direction: world angle of the grasp axis [rad] (modulo pi); ``None`` for a round
+            object, taken along any line.
+        lever: length that turns the pad line's angular error into a distance [m].
+        ranked: rank the postures by their distance beyond ``tolerance`` and accept the best
+            however far it misses (the article's reading); ``False`` fails them.
+    """
+
+    name = "grasp point on object centre"
+
+    def __init__(
+        self,
+        arm: Arm,
+        centre: NDArray[np.float64],
+        tolerance: float = 0.002,
+        direction: float | None = None,
+        lever: float = 0.05,
+        ranked: bool = False,
+    ) -> None:
+        self.arm, self.centre, self.tolerance = arm, np.asarray(centre), tolerance
+        self.direction, self.lever = direction, lever
+        self.ranked = bool(ranked)
+
+    def _values(
+        self, index: NDArray[np.complex128], thumb: NDArray[np.complex128]
+    ) -> NDArray[np.float64]:
+        err = np.abs(0.5 * (index + thumb) - complex(self.centre[0], self.centre[1]))
+        if self.direction is not None:
+            # The pad line along the grasp axis (either pad on either face): its angle off
+            # the axis, folded to [0, pi/2], weighed as a displacement of the pads at
+            # ``lever`` [m] from the grasp point.
+            off = np.abs((np.angle(thumb - index) - self.direction + np.pi / 2) % np.pi - np.pi / 2)
+            err = err + self.lever * off
+        return np.maximum(0.0, err - self.tolerance)
+
+
+class BodyClear(Requirement):
+    """Constraint 4: the whole body at its goal overlaps nothing (obstacles, object, itself).
+
+    Args:
+        checker: MuJoCo queries for the scene.
+        clearance: distance the body must keep [m] (negative: penetration allowed).
+        with_object: the object to grasp counts too; ``False`` checks the obstacles and the
+            body itself only (the object at the goal is then constraint 1's concern alone).
+        obstacle_clearance: distance the body must keep from the obstacles [m] where that
+            exceeds ``clearance`` (the digits close and the servos settle at the
+            goal; ``PlannerParams.goal_obstacle_clearance``).
+    """
+
+    name = "body clear at goal"
+    expensive = True
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        clearance: float = 0.0005,
+        with_object: bool = True,
+        obstacle_clearance: float = 0.0,
+    ) -> None:
+        self.checker = checker
+        self.clearance = clearance
+        self.with_object = bool(with_object)
+        self.obstacle_clearance = obstacle_clearance
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        w, c, oc = self.with_object, self.clearance, self.obstacle_clearance
+        if oc <= c or not len(self.checker.scene.obstacle_geoms):
+            return np.array([max(0.0, c - self.checker.min_distance(q, w)) for q in postures])
+        out = np.empty(len(postures))
+        for i, q in enumerate(postures):
+            near, obstacles = self.checker.min_distances(q)
+            if not w:
+                near = self.checker.min_distance(q, False)
+            out[i] = max(0.0, c - near, oc - obstacles)
+        return out
+
+    def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
+        return ()  # one MuJoCo query per posture
+
+
+class PointAt(Requirement):
+    """The 1995 pointing task's requirement: bring a named contact point to a target.
+
+    Args:
+        arm: the arm's kinematics.
+        point: one of ``wrist``, ``index_tip``, ``thumb_tip``, ``index_pad``, ``thumb_pad``.
+        target: (x, y) [m].
+        tolerance: [m].
+    """
+
+    POINTS = ("wrist", "index_tip", "thumb_tip", "index_pad", "thumb_pad")
+    name = "contact point on target"
+
+    def __init__(
+        self, arm: Arm, point: str, target: NDArray[np.float64], tolerance: float = 0.005
+    ) -> None:
+        from prehension.errors import InvalidInputError
+
+        if point not in self.POINTS:
+            raise InvalidInputError("point", f"must be one of {list(self.POINTS)}, got {point!r}")
+        self.arm, self.point, self.target, self.tolerance = (
+            arm,
+            point,
+            np.asarray(target),
+            tolerance,
+        )
+
+    def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
+        xy = getattr(self.arm.planar(postures), self.point)
+        return np.maximum(0.0, np.linalg.norm(xy - self.target, axis=-1) - self.tolerance)
