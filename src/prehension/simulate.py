@@ -40,22 +40,19 @@ from numpy.typing import NDArray
 
 from prehension.errors import InvalidInputError
 from prehension.grip_control import (
-    DIGIT_CHAINS,
     GRIP_LOAD_GAIN,
     GRIP_LOAD_LIMIT,
     GripController,
     PadHit,
 )
-from prehension.model import (
-    ARM_JOINTS,
-    FINGER_JOINTS,
-)
-from prehension.movement import Trajectory, main_fraction
-from prehension.record import CLOSE, REACH, TRANSPORT, ContactLog, Record
+from prehension.movement import Trajectory
+from prehension.record import REACH, ContactLog, Record
+from prehension.replay_close import close, limited_step
 from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
 from prehension.replay_rollout import drive_free
+from prehension.replay_transport import clear_direction, transport
 from prehension.scene import Scene
 from prehension.transport_shift import arm_shift
 
@@ -287,90 +284,9 @@ class _Replay:
         return np.array(dd.qfrc_inverse[self.vadr])
 
     def close(self) -> float:
-        """Close both pads until each touches the object, then squeeze.  Returns the end [s]."""
-        p, m, d = self.p, self.m, self.d
-        self.phase = CLOSE
-        cs = self.control_steps
-        dt = cs * p.timestep
-        t_end = d.time + p.close_duration
-        touched = [False, False]
-        hold = self.ctrl.tolist()
-        jac = np.zeros((3, m.nv))
-        site_xpos, qpos = d.site_xpos, d.qpos
-        i_pad, t_pad = self.pad_sites
-        chains = [(list(c), self.qadr[list(c)].tolist(), self.vadr[list(c)]) for c in DIGIT_CHAINS]
-        # Per digit joint: its target's index, its range and the range's 1e-9 margins.
-        limits = [
-            [
-                (j, float(self.lower[j]), float(self.upper[j]))
-                + (float(self.lower[j]) + 1e-9, float(self.upper[j]) - 1e-9)
-                for j in c[0]
-            ]
-            for c in chains
-        ]
-        speed = p.close_speed
-        damp = self._damp
-        grip = self.grip
-        while d.time < t_end - 1e-9 and not (touched[0] and touched[1]):
-            touch = grip.touching()
-            ctrl = self.ctrl.tolist()
-            line = site_xpos[t_pad, :2] - site_xpos[i_pad, :2]
-            width = max(math.sqrt(float(line.dot(line))), 1e-9)  # np.linalg.norm's bits
-            ux, uy = float(line[0]) / width, float(line[1]) / width
-            for k, (idx, qadr, vadr) in enumerate(chains):
-                if touched[k]:
-                    continue
-                if touch[k]:
-                    touched[k] = True
-                    for i, a in zip(idx, qadr, strict=True):
-                        hold[i] = ctrl[i] = float(qpos[a])
-                    continue
-                mujoco.mj_jacSite(m, d, jac, None, self.pad_sites[k])
-                j = jac[:2][:, vadr]
-                x, y = (
-                    (ux * speed * dt, uy * speed * dt)
-                    if k == 0
-                    else (-ux * speed * dt, -uy * speed * dt)
-                )
-                # The damped least-squares step (:meth:`_limited_step`'s first try), in
-                # closed form for the 2 x 2 system.
-                (a11, a12), (a21, a22) = (j @ j.T + damp).tolist()
-                det = a11 * a22 - a12 * a21
-                dq = (
-                    j.T @ np.array([(a22 * x - a12 * y) / det, (a11 * y - a21 * x) / det])
-                ).tolist()
-                lim = limits[k]
-                if any(
-                    (ctrl[i] <= low_m and q < 0) or (ctrl[i] >= high_m and q > 0)
-                    for (i, _, _, low_m, high_m), q in zip(lim, dq, strict=True)
-                ):
-                    # A target at a limit the step would pass: freeze it and re-solve.
-                    here = np.array([ctrl[i] for i in idx])
-                    dq = self._limited_step(j, np.array([x, y]), here, idx).tolist()
-                for (i, low, high, _, _), q in zip(lim, dq, strict=True):
-                    v = ctrl[i] + q
-                    v = low if v < low else v  # np.clip's bits (a NaN stays)
-                    ctrl[i] = high if v > high else v
-            self._set_ctrl(np.array(ctrl))
-            self.run_steps(cs)
-        # Squeeze: press each pad along the pad line with the grip force.
-        pads = d.site_xpos[list(self.pad_sites), :2]
-        line = pads[1] - pads[0]
-        u = line / max(float(np.linalg.norm(line)), 1e-9)
-        base = self.ctrl.copy()
-        for k, chain in enumerate(DIGIT_CHAINS):
-            if touched[k]:
-                base[list(chain)] = [hold[j] for j in chain]
-        grip.base = base
-        grip.line = u
-        gp = self.grip_periods
-        n_sq = max(1, round(p.squeeze_duration / (gp * dt)))
-        levels = main_fraction(np.arange(1, n_sq + 1) / n_sq)[0].tolist()
-        for level in levels:
-            grip.level = level
-            self._set_ctrl(grip._targets(base, grip._read()[2]))
-            self.run_steps(gp * cs)
-        return float(d.time)
+        """Close both pads until each touches the object, then squeeze
+        (:func:`replay_close.close`).  Returns the end [s]."""
+        return close(self)
 
     def _limited_step(
         self,
@@ -379,140 +295,18 @@ class _Replay:
         ctrl: NDArray[np.float64],
         idx: list[int],
     ) -> NDArray[np.float64]:
-        """Joint step (damped least squares) moving a pad by ``dx`` [m]; joints whose target
-        sits at a limit the step would pass are frozen and the rest re-solved."""
-        lower, upper = self.lower[idx], self.upper[idx]
-        damp = self._damp
-        # The first try moves every joint; most steps pass no limit and end there (the 2 x 2
-        # system solved in closed form).
-        (a, b), (c, e) = (j @ j.T + damp).tolist()
-        x, y = float(dx[0]), float(dx[1])
-        det = a * e - b * c
-        dq = j.T @ np.array([(e * x - b * y) / det, (a * y - c * x) / det])
-        at_low, at_high = ctrl <= lower + 1e-9, ctrl >= upper - 1e-9
-        if not ((at_low & (dq < 0)) | (at_high & (dq > 0))).any():
-            return dq
-        free = np.ones(len(idx), dtype=bool)
-        for _ in range(len(idx)):
-            jf = j[:, free]
-            dq = np.zeros(len(idx))
-            dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + damp, dx)
-            lo = at_low & (dq < 0)
-            hi = at_high & (dq > 0)
-            blocked = (lo | hi) & free
-            if not blocked.any():
-                break
-            free &= ~blocked
-            if not free.any():
-                return np.zeros(len(idx))
-        return dq
+        """:func:`replay_close.limited_step` of this replay."""
+        return limited_step(self, j, dx, ctrl, idx)
 
     def _clear_direction(self, disp: NDArray[np.float64]) -> NDArray[np.float64]:
         """The transport displacement, turned and if need be shortened so that nothing hits
-        an obstacle.
-
-        Tries ``disp`` rotated by 0, +-45, +-90, +-135 and 180 degrees, at its full length,
-        then at 60 %, 30 % and 15 % of it, and keeps the first whose movement keeps the arm
-        and the object 5 mm from every obstacle (or, where the grasp already holds something
-        closer, no closer than it is now), asking MuJoCo's collision pass (geom margins
-        widened on a copy) at five points along it; a displacement the joint limits keep the
-        hand from making (short by more than 5 mm) is skipped; if none does, the one whose
-        closest approach is farthest.  Without obstacles: the first the joint limits let the
-        hand make (``disp`` itself where none does).
-        """
-        obstacles = np.asarray(self.scene.obstacle_geoms)
-        if not np.any(disp):
-            return disp
-        if not len(obstacles):
-            # Nothing to hit: the first turn and length the joint limits let the hand make.
-            for scale in (1.0, 0.6, 0.3, 0.15):
-                for turn in np.radians([0, 45, -45, 90, -90, 135, -135, 180]):
-                    c, s_ = np.cos(turn), np.sin(turn)
-                    step = scale * np.array(
-                        [c * disp[0] - s_ * disp[1], s_ * disp[0] + c * disp[1]]
-                    )
-                    if self._shift(self.ctrl, step)[1] <= 0.005:
-                        return step
-            return disp
-        m = copy.copy(self.m)
-        m.geom_margin[:] = 0.01
-        m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)  # a probe: all awake
-        probe = mujoco.MjData(m)
-        adr = self.scene.object_qpos_adr
-        here = self.d.qpos[adr : adr + 2].copy()
-        arm = list(ARM_JOINTS)
-        start = self.ctrl.copy()
-
-        def gap_at(q_arm: NDArray[np.float64], obj: NDArray[np.float64]) -> float:
-            probe.qpos[:] = self.d.qpos
-            probe.qpos[self.qadr[arm]] = q_arm
-            probe.qpos[adr : adr + 2] = obj
-            mujoco.mj_kinematics(m, probe)
-            mujoco.mj_collision(m, probe)
-            g = probe.contact.geom[: probe.ncon]
-            near = np.isin(g, obstacles).any(axis=1)
-            return float(probe.contact.dist[: probe.ncon][near].min()) if near.any() else np.inf
-
-        need = min(0.005, max(0.0, gap_at(self.d.qpos[self.qadr[arm]], here) - 0.0005))
-        best, best_gap = disp, -np.inf
-        for scale in (1.0, 0.6, 0.3, 0.15):
-            for turn in np.radians([0, 45, -45, 90, -90, 135, -135, 180]):
-                c, s_ = np.cos(turn), np.sin(turn)
-                step = scale * np.array([c * disp[0] - s_ * disp[1], s_ * disp[0] + c * disp[1]])
-                goal = self._arm_shift(start, step)
-                q = start.copy()
-                q[arm] = goal
-                moved = self._grasp_point(q) - self._grasp_point(start)
-                if np.linalg.norm(moved - step) > 0.005:
-                    continue  # the joint limits stop the hand short of this displacement
-                gap = min(
-                    gap_at(start[arm] + min(f, 1.0) * (goal - start[arm]), here + f * step)
-                    for f in (0.25, 0.5, 0.75, 1.0, 1.2)
-                )
-                if gap >= need:
-                    return step
-                if gap > best_gap:
-                    best, best_gap = step, gap
-        return best
+        an obstacle (:func:`replay_transport.clear_direction`)."""
+        return clear_direction(self, disp)
 
     def transport(self) -> float:
-        """Move the grasp point by the transport displacement, then hold.  Returns the end."""
-        p, d = self.p, self.d
-        self.phase = TRANSPORT
-        cs = self.control_steps
-        dt = cs * p.timestep
-        start = self.ctrl.copy()
-        goal = start.copy()
-        disp = self._clear_direction(np.asarray(p.transport_displacement))
-        if np.linalg.norm(disp) > 0:
-            goal[list(ARM_JOINTS)] = self._arm_shift(start, disp)
-        n_move = max(1, round(p.transport_duration / dt))
-        arm = list(ARM_JOINTS)
-        delta = goal[arm] - start[arm]
-        f, fd, _ = main_fraction((np.arange(n_move) + 0.5) / n_move)
-        ctrls = np.tile(start, (n_move, 1))
-        ctrls[:, arm] += f[:, None] * delta
-        if p.feedforward != "none":
-            ctrls[:, arm] += fd[:, None] * (
-                self.kv[arm] * delta / p.transport_duration / self.kp[arm]
-            )
-        # The digits' targets (a slice where they are contiguous, as in Table 1's order).
-        lo_f, hi_f = FINGER_JOINTS[0], FINGER_JOINTS[-1] + 1
-        contiguous = list(FINGER_JOINTS) == list(range(lo_f, hi_f))
-        fingers: list[int] | slice = slice(lo_f, hi_f) if contiguous else list(FINGER_JOINTS)
-        gp = self.grip_periods
-        for j in range(0, n_move, gp):
-            # Every grip period the grip follows the contacts as the object shifts in the
-            # hand, and rises with the load (GripController.follow_load); the arm's
-            # targets change every control period.
-            self.grip.update(ctrls[j : j + gp], fingers)
-            self.drive(ctrls[j : j + gp])
-        n_hold = round(p.hold_duration / dt)
-        for j in range(0, n_hold, gp):
-            self.grip.update(goal[None], fingers)
-            self._set_ctrl(goal)
-            self.run_steps(min(gp, n_hold - j) * cs)
-        return float(d.time)
+        """Move the grasp point by the transport displacement, then hold
+        (:func:`replay_transport.transport`).  Returns the end [s]."""
+        return transport(self)
 
     def _grasp_point(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """The pads' midpoint (x, y) [m] at ``posture`` (planar kinematics)."""
