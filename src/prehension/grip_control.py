@@ -84,9 +84,19 @@ class GripController:
         )
         self._force = np.zeros(6)
         self._jac = np.zeros((3, m.nv))
-        self.base = np.array(base, dtype=np.float64)
+        self.base = base
         self.line = np.array([1.0, 0.0])
         self.level = 0.0
+
+    @property
+    def base(self) -> NDArray[np.float64]:
+        """The targets the grip offsets, (9,) [rad] (a copy of those set)."""
+        return self._base
+
+    @base.setter
+    def base(self, value: NDArray[np.float64]) -> None:
+        self._base = np.array(value, dtype=np.float64)
+        self._base_list: list[float] = self._base.tolist()
 
     def pad_state(
         self,
@@ -100,12 +110,13 @@ class GripController:
             without one).
         """
         touch, force, hits = self._read()
-        pad_hits = tuple(None if h is None else (h[0], np.array(h[1]), h[2]) for h in hits)
+        pad_hits = tuple(None if h is None else (h[0].copy(), np.array(h[1]), h[2]) for h in hits)
         return np.array(touch), np.array(force), (pad_hits[0], pad_hits[1])
 
     def _read(self) -> tuple[list[bool], list[float], tuple[_Hit | None, _Hit | None]]:
-        """:meth:`pad_state` as plain lists, each hit's normal as three floats (a grasp has
-        a handful of contacts, where per-element NumPy costs more than the loop)."""
+        """:meth:`pad_state` as plain lists, each hit's normal as three floats and its point
+        a view of MuJoCo's contact (valid until the next step: a grasp has a handful of
+        contacts, where per-element NumPy costs more than the loop)."""
         d = self.d
         n = d.ncon
         if n == 0:
@@ -149,7 +160,7 @@ class GripController:
             if g1 == obj:
                 nx, ny, nz = -nx, -ny, -nz
             other = g2 if g1 == obj else g1
-            hits[k] = (pos[i].copy(), (nx, ny, nz), self._body_of[other])
+            hits[k] = (pos[i], (nx, ny, nz), self._body_of[other])
         return touch, force, (hits[0], hits[1])
 
     def follow_load(self, force: NDArray[np.float64]) -> None:
@@ -197,10 +208,14 @@ class GripController:
         self, base: NDArray[np.float64], hits: tuple[_Hit | None, ...]
     ) -> NDArray[np.float64]:
         """:meth:`targets` of :meth:`_read`'s hits."""
+        return np.array(self._target_list(base.tolist(), hits))
+
+    def _target_list(self, out: list[float], hits: tuple[_Hit | None, ...]) -> list[float]:
+        """:meth:`_targets` on plain floats: ``out`` (the base targets, nine floats) is
+        offset in place and returned."""
         m, d = self.m, self.d
         # Three joints a digit: plain floats (the same IEEE products and sums as NumPy's
         # elementwise ones, without an array per operation).
-        out = base.tolist()
         jac = self._jac
         f = self.grip_force * self.level
         for k, chain in enumerate(self._chain_lists):
@@ -221,7 +236,7 @@ class GripController:
             fx, fy = f * ux, f * uy
             for c, dof, kp in chain:
                 out[c] = out[c] + (jx[dof] * fx + jy[dof] * fy) / kp
-        return np.array(out)
+        return out
 
     def touching(self) -> list[bool]:
         """Whether each pad's phalanx touches the object (distance <= 0), from the contacts
@@ -248,8 +263,11 @@ class GripController:
         f0, f1 = force
         # The smaller force as NumPy's min takes it (a NaN wins).
         self._follow(f0 if f0 < f1 or f0 != f0 else f1)
-        ctrl = self._targets(self.base, hits)
-        rows[:, fingers] = ctrl[fingers]
+        out = self._target_list(self._base_list.copy(), hits)
+        if isinstance(fingers, slice):
+            rows[:, fingers] = out[fingers]
+        else:
+            rows[:, fingers] = [out[i] for i in fingers]
 
 
 __all__ = ["DIGIT_CHAINS", "GRIP_LOAD_GAIN", "GRIP_LOAD_LIMIT", "GripController", "PadHit"]
