@@ -13,6 +13,7 @@ from prehension.movement import Trajectory
 from prehension.planner import Planner, PlannerParams
 from prehension.record import CLOSE, TRANSPORT
 from prehension.replay_close import close
+from prehension.replay_log import normal_forces, pad_contacts
 from prehension.replay_transport import transport
 from prehension.scene import Scene, compose, default_scene_spec
 from prehension.simulate import ReplayParams, _Replay, replay
@@ -111,3 +112,56 @@ def test_slower_control_rate_runs_the_general_transport_loop(case) -> None:
     assert (np.diff(rec.time) > 0).all()
     assert np.allclose(np.diff(rec.time), 1.0 / rec.sample_rate)
     assert (rec.phase == TRANSPORT).sum() >= round(0.6 * rec.sample_rate) - 1
+
+
+def test_normal_forces_decode_as_mj_contact_force(case) -> None:
+    """The logged constraint forces decode into each contact's normal force with
+    ``mj_contactForce``'s bits, for a log of one cone size and of mixed sizes."""
+    run = _grasped(case)
+    m, d = run.m, run.d
+    n = d.ncon
+    assert n >= 2
+    out = np.zeros(6)
+    want = []
+    for i in range(n):
+        mujoco.mj_contactForce(m, d, i, out)
+        want.append(out[0])
+    efc = np.array(d.efc_force)
+    adr = np.array(d.contact.efc_address, dtype=np.int64)
+    dim = np.array(d.contact.dim, dtype=np.int32)
+    pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    got = normal_forces(efc, adr, dim, pyramidal)
+    assert got.tobytes() == np.array(want).tobytes()
+    # One contact without rows and one frictionless (one row) among the rest: the masked sum.
+    adr2 = adr.copy()
+    adr2[0] = -1
+    dim2 = dim.copy()
+    dim2[1] = 1
+    mixed = normal_forces(efc, adr2, dim2, pyramidal)
+    assert mixed[0] == 0.0 and mixed[1] == efc[adr[1]]
+    assert mixed[2:].tobytes() == got[2:].tobytes()
+
+
+def test_pad_contacts_sum_in_contact_order(case) -> None:
+    """Per sample and pad: touching where a phalanx contact with the object has distance
+    <= 0, the force the sum of those contacts' forces from 0 in contact order."""
+    scene, traj = case
+    rec = replay(scene, traj)
+    log = rec.contacts
+    run = _grasped(case)
+    obj = scene.object_geom
+    pad_of = run.grip.pad_of
+    touch, force = pad_contacts(log.start, log.geom, log.dist, log.force, obj, pad_of)
+    want_t = np.zeros_like(touch)
+    want_f = np.zeros_like(force)
+    for s in range(len(log.start) - 1):
+        for c in range(int(log.start[s]), int(log.start[s + 1])):
+            g1, g2 = (int(g) for g in log.geom[c])
+            other = g2 if g1 == obj else g1 if g2 == obj else -1
+            k = pad_of[other] if other >= 0 else -1
+            if k >= 0 and log.dist[c] <= 0:
+                want_t[s, k] = True
+                want_f[s, k] = want_f[s, k] + log.force[c]
+    assert touch.any() and (touch == want_t).all()
+    assert force.tobytes() == want_f.tobytes()
+    assert rec.pad_force.tobytes() == force.tobytes()

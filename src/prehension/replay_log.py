@@ -47,9 +47,15 @@ def normal_forces(
     # (a frictionless contact, dim 1, has one row: the normal force).
     rows = np.where(dim[has] == 1, 1, 2 * (dim[has] - 1))
     acc = np.zeros(len(adr))
-    for j in range(int(rows.max())):
-        on = j < rows
-        acc[on] += efc_force[adr[on] + j]
+    top = int(rows.max())
+    if int(rows.min()) == top:
+        # Every contact has as many rows (one friction cone): no masks.
+        for j in range(top):
+            acc += efc_force[adr + j]
+    else:
+        for j in range(top):
+            on = j < rows
+            acc[on] += efc_force[adr[on] + j]
     out[has] = acc
     return out
 
@@ -81,16 +87,16 @@ def pad_contacts(
     """
     n = len(start) - 1
     touch = np.zeros((n, 2), dtype=bool)
-    pad_force = np.zeros((n, 2))
     sample = np.repeat(np.arange(n), np.diff(start))
     first = geom[:, 0] == obj
     other = np.where(first, geom[:, 1], geom[:, 0])
     pad = pad_of[other]
     sel = np.flatnonzero((first | (geom[:, 1] == obj)) & (dist <= 0) & (pad >= 0))
     touch[sample[sel], pad[sel]] = True
-    # In contact order, from 0, as a running sum per sample and pad.
-    np.add.at(pad_force, (sample[sel], pad[sel]), force[sel])
-    return touch, pad_force
+    # In contact order, from 0, as a running sum per sample and pad (np.bincount adds its
+    # weights in their order, as np.add.at does).
+    flat = np.bincount(2 * sample[sel] + pad[sel], weights=force[sel], minlength=2 * n)
+    return touch, flat.reshape(n, 2)
 
 
 class ReplayLog:

@@ -376,6 +376,10 @@ class _Replay:
         )
 
 
+#: The default settings (frozen: one instance serves every replay that asks for them).
+_DEFAULT_PARAMS = ReplayParams()
+
+
 def replay(scene: Scene, trajectory: Trajectory, params: ReplayParams | None = None) -> Record:
     """Replay a planned grasp in physics: reach, close the pads, transport the object.
 
@@ -392,7 +396,7 @@ def replay(scene: Scene, trajectory: Trajectory, params: ReplayParams | None = N
         InvalidInputError: the trajectory does not move the nine joints, or the scene's
             actuators are not position servos.
     """
-    params = ReplayParams() if params is None else params
+    params = _DEFAULT_PARAMS if params is None else params
     run = _Replay(scene, trajectory, params)
     run.reach()
     close_end = run.close()
