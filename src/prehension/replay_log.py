@@ -96,7 +96,7 @@ def pad_contacts(
     # In contact order, from 0, as a running sum per sample and pad (np.bincount adds its
     # weights in their order, as np.add.at does).
     flat = np.bincount(2 * sample[sel] + pad[sel], weights=force[sel], minlength=2 * n)
-    return touch, flat.reshape(n, 2)
+    return touch, np.asarray(flat, dtype=np.float64).reshape(n, 2)
 
 
 class ReplayLog:
