@@ -30,7 +30,6 @@ Everything :class:`~prehension.record.Record` holds is sampled at
 
 from __future__ import annotations
 
-import copy
 import math
 import time as _time
 
@@ -51,7 +50,7 @@ from prehension.replay_close import close, limited_step
 from prehension.replay_log import ReplayLog, pad_contacts
 from prehension.replay_model import replay_model
 from prehension.replay_params import FEEDFORWARDS, Feedforward, ReplayParams
-from prehension.replay_rollout import drive_free
+from prehension.replay_reach import drive_inside, feedforward, reach
 from prehension.replay_transport import clear_direction, transport
 from prehension.scene import Scene
 from prehension.transport_shift import arm_shift
@@ -203,39 +202,13 @@ class _Replay:
 
     # -- phases -----------------------------------------------------------------------------
     def reach(self) -> None:
-        """Drive the planned trajectory, feed-forward as configured."""
-        p, traj = self.p, self.traj
-        cs = self.control_steps
-        n_ctrl = math.ceil(round(traj.duration / p.timestep) / cs)
-        t = np.arange(n_ctrl) * cs * p.timestep
-        # Targets apply over the control period [t, t + cs dt]: evaluate at its middle.
-        tm = t + 0.5 * cs * p.timestep
-        # (The accelerations only where the inverse dynamics need them.)
-        qdd = traj.acceleration(tm) if p.feedforward == "inverse_dynamics" else None
-        targets = self.feedforward(traj.position(tm), traj.velocity(tm), qdd)
-        if not (p.rollout and self._drive_inside(targets)):
-            self.drive(targets)
+        """Drive the planned trajectory, feed-forward as configured
+        (:func:`replay_reach.reach`)."""
+        reach(self)
 
     def _drive_inside(self, ctrls: NDArray[np.float64]) -> bool:
-        """:meth:`drive` from the replay's start inside MuJoCo, where that records the
-        same samples (:func:`replay_rollout.drive_free`); False: nothing done."""
-        d = self.d
-        if self.step % self.sample_steps or np.asarray(d.warning.number).any():
-            return False
-        loop = self._prepared.take_loop()
-        if loop is None:
-            return False
-        cs = self.control_steps
-        try:
-            if not loop.start(self.m, d, self.qadr, self.traj.start):
-                return False
-            if not drive_free(loop, self.m, d, self.log, ctrls, cs, self.sample_steps, self.phase):
-                return False
-        finally:
-            self._prepared.spare_loops.append(loop)
-        self.step += len(ctrls) * cs
-        self.ctrl = ctrls[-1]
-        return True
+        """:func:`replay_reach.drive_inside` of this replay."""
+        return drive_inside(self, ctrls)
 
     def feedforward(
         self,
@@ -244,44 +217,8 @@ class _Replay:
         qdd: NDArray[np.float64] | None,
     ) -> NDArray[np.float64]:
         """Actuator targets, shape (n, 9), for desired angles, velocities, accelerations
-        (these needed by ``"inverse_dynamics"`` only)."""
-        mode = self.p.feedforward
-        if mode == "none":
-            return np.asarray(q)
-        tau = self.kv * qd
-        if mode == "inverse_dynamics":
-            if qdd is None:
-                raise InvalidInputError("qdd", "the inverse dynamics need the accelerations")
-            # The servo supplies the free-space torques only: joint limits and contacts are
-            # left out of the inverse dynamics (a target at a limit would ask for the limit's
-            # constraint force otherwise).
-            mi = copy.copy(self.m)
-            mi.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-            dd = mujoco.MjData(mi)
-            dd.qpos[:] = self.d.qpos
-            tau = tau + np.array(
-                [
-                    self._inverse(mi, dd, qi, qdi, qddi)
-                    for qi, qdi, qddi in zip(q, qd, qdd, strict=True)
-                ]
-            )
-        return np.asarray(q + tau / self.kp)
-
-    def _inverse(
-        self,
-        mi: mujoco.MjModel,
-        dd: mujoco.MjData,
-        q: NDArray[np.float64],
-        qd: NDArray[np.float64],
-        qdd: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        dd.qpos[self.qadr] = q
-        dd.qvel[:] = 0.0
-        dd.qvel[self.vadr] = qd
-        dd.qacc[:] = 0.0
-        dd.qacc[self.vadr] = qdd
-        mujoco.mj_inverse(mi, dd)
-        return np.array(dd.qfrc_inverse[self.vadr])
+        (:func:`replay_reach.feedforward`)."""
+        return feedforward(self, q, qd, qdd)
 
     def close(self) -> float:
         """Close both pads until each touches the object, then squeeze
