@@ -88,3 +88,58 @@ def test_stretched_grasp_carries_its_object(stretched: Case) -> None:
     assert s["transport_slip_mm"] < 10.0, s["transport_slip_mm"]
     assert min(s["grip_force_n"]) > 2.0, s["grip_force_n"]
     assert s["ok"], s
+
+
+def test_plain_float_features_are_the_arrays_to_rounding() -> None:
+    """The Newton steps' one-posture kinematics (Python's complex arithmetic) match
+    :func:`grasp_features` (NumPy's) to a few units in the last place."""
+    from prehension.transport_shift import _SEGMENTS, _features
+
+    arm = compose(default_scene_spec()).arm
+    o = arm._complex_offsets
+    offsets = tuple(o[name] for name in _SEGMENTS)
+    shoulder = complex(*arm.shoulder_xy)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(arm.lower, arm.upper, size=(500, 9))
+    want = grasp_features(arm, q)
+    got = np.array([_features(offsets, shoulder, row.tolist()) for row in q])
+    assert np.abs(got - want).max() < 1e-15
+    assert (got[:, 2] == want[:, 2]).all()  # the hand angle: the same sums
+
+
+def test_plain_float_solve_is_numpys_to_rounding() -> None:
+    from prehension.transport_shift import _solve3
+
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        a = rng.normal(size=(3, 3))
+        a = a @ a.T + 1e-6 * np.eye(3)  # the damped normal matrix's kind
+        b = rng.normal(size=3)
+        got = np.array(_solve3(a.tolist(), b.tolist()))
+        want = np.linalg.solve(a, b)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_shift_converges_on_reachable_displacements() -> None:
+    """From grasp-like postures, every displacement the arm can make is met to the
+    Newton steps' tolerance, with the hand's angle kept and the joints in range."""
+    scene = compose(default_scene_spec())
+    arm = scene.arm
+    rng = np.random.default_rng(8)
+    met = 0
+    for _ in range(60):
+        posture = np.array(scene.start) + rng.uniform(-0.3, 0.3, 9)
+        posture = np.clip(posture, arm.lower + 0.05, arm.upper - 0.05)
+        disp = rng.uniform(-0.05, 0.05, 2)
+        angles, miss = arm_shift(arm, posture, disp)
+        q = posture.copy()
+        q[list(ARM_JOINTS)] = angles
+        assert scene.arm.in_limits(q)
+        moved = _moved(scene, posture, angles)
+        if miss < 1e-9:
+            met += 1
+            assert np.abs(moved[:2] - disp).max() < 1e-8
+            assert abs(moved[2]) < 1e-8
+        else:
+            assert abs(np.hypot(*(moved[:2] - disp)) - miss) < 1e-9
+    assert met >= 40
