@@ -61,11 +61,12 @@ from prehension.model import ARM_JOINTS, FINGER_JOINTS
 from prehension.movement import Trajectory
 from prehension.params import ARTICLE_SETTINGS, DEFAULT_EXPENSE, MIN_MOMENTS, PlannerParams
 from prehension.refine import (
+    HandMemo,
     arm_alternatives,
+    circle_grasp,
     other_hands,
-    refine_arm,
+    refine_arm_widening,
     refine_hand,
-    sparse_refine,
 )
 from prehension.scene import Scene, check_start
 from prehension.search import SearchOutcome, diffuse, next_deadline, retrieve
@@ -350,8 +351,11 @@ class Planner:
         )
         if goals[0].ok or not self.params.hand_retries:
             return goals
+        # (What re-choice finds for one way of taking the object, kept for the later round:
+        # the same candidates recur where both rounds hold the arm alike.)
+        memos: dict[int, HandMemo] = {id(g.grasp): HandMemo() for g in goals}
         for i, g in enumerate(goals):
-            again = self._other_hand(g, stored)
+            again = self._other_hand(g, stored, memos[id(g.grasp)])
             if again.ok:
                 return [again, *goals[:i], *goals[i + 1 :]]
         fingers = list(FINGER_JOINTS)
@@ -363,7 +367,7 @@ class Planner:
             # rest, the arm still counted from the start.
             again = self._goal(scene, checker, q0, stored, step, g.grasp, hand_from=scene.arm.home)
             if not again.ok:
-                again = self._other_hand(again, stored)
+                again = self._other_hand(again, stored, memos[id(g.grasp)])
             if again.ok:
                 return [again, *goals[:i], *goals[i + 1 :]]
         return goals
@@ -486,11 +490,9 @@ class Planner:
         goal = goal_choice.posture.copy()
         refined = False
         if p.refine:
-            better = refine_arm(arm, goal, grasp.centre, arm_cost, body_clear, on_target)
-            if better is None:
-                # Nothing within a quarter turn of the lattice's hand angle (a start far from
-                # the object's side): the whole circle of hand angles.
-                better = refine_arm(arm, goal, grasp.centre, arm_cost, body_clear, on_target, np.pi)
+            # Within a quarter turn of the lattice's hand angle, else (a start far from the
+            # object's side) the whole circle of hand angles.
+            better = refine_arm_widening(arm, goal, grasp.centre, arm_cost, body_clear, on_target)
             if better is not None:
                 vals = arm_h.evaluate_all(better[None, :])[0]
                 if arm_h.acceptable(vals):
@@ -511,11 +513,14 @@ class Planner:
             arm_cost,
         )
 
-    def _other_hand(self, found: _GoalFound, stored: NDArray[np.float64]) -> _GoalFound:
+    def _other_hand(
+        self, found: _GoalFound, stored: NDArray[np.float64], memo: HandMemo | None = None
+    ) -> _GoalFound:
         """Hand re-choice (see PlannerParams.hand_retries): no arm posture grasps with the
         chosen hand; the hand's next-best goals, each with the whole circle of hand angles
-        (:func:`~prehension.refine.sparse_refine`).
-        ``found`` itself if none grasps either."""
+        (:func:`~prehension.refine.circle_grasp`).
+        ``found`` itself if none grasps either.  ``memo``: what re-choice found before for
+        the same way of taking the object from the same start (used and extended)."""
         p = self.params
         if found.ok or not found.hand_out.choice.acceptable or not p.hand_retries or not p.refine:
             return found
@@ -524,24 +529,26 @@ class Planner:
         pool[:, FINGER_JOINTS] = stored[:, FINGER_JOINTS]
         lo, hi = p.aperture_margin
         width = found.grasp.width + 0.5 * (lo + hi)
-        for other in other_hands(arm, found.hand, pool, width, p.hand_retries):
-            better = sparse_refine(
-                arm, other, found.grasp.centre, found.arm_cost, found.body_clear, found.on_target
-            )
+        for other in other_hands(arm, found.hand, pool, width, p.hand_retries, memo=memo):
+            # The cheap test, and if this hand grasps, its cheapest clear grasp over the whole
+            # family.
+            key = other.tobytes()
+            if memo is not None and key in memo.grasps:
+                better = memo.grasps[key]
+            else:
+                better = circle_grasp(
+                    arm,
+                    other,
+                    found.grasp.centre,
+                    found.arm_cost,
+                    found.body_clear,
+                    found.on_target,
+                )
+                if memo is not None:
+                    memo.grasps[key] = better
             if better is None:
                 continue
-            # This hand grasps: its cheapest clear grasp over the whole family.
-            exact = refine_arm(
-                arm,
-                other,
-                found.grasp.centre,
-                found.arm_cost,
-                found.body_clear,
-                found.on_target,
-                np.pi,
-            )
-            if exact is not None:
-                better = exact
+            better = better.copy()
             vals = found.arm_h.evaluate_all(better[None, :])[0]
             if not found.arm_h.acceptable(vals):
                 continue

@@ -7,7 +7,8 @@ on the object's centre form a one-parameter family indexed by the hand's angle
 goal re-choice takes others (:func:`arm_alternatives`), and the hand's aperture is brought
 into constraint 2's window by Newton steps on the finger joints (:func:`refine_hand`).
 When no arm posture grasps with the chosen hand, hand re-choice takes the hand's next-best
-goals (:func:`other_hands`).
+goals (:func:`other_hands`).  The family's members and their body checks live in
+:mod:`prehension.grasp_family`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from numpy.typing import NDArray
 from prehension.constraints import Hierarchy
 from prehension.costs import TravelCost
 from prehension.goal_requirements import BodyClear, GraspOnTarget
-from prehension.model import FINGER_JOINTS, Arm
+from prehension.grasp_family import Members, arm_family, on_axis
+from prehension.model import FINGER_JOINTS, Arm, varying_joints
 
 
 def refine_hand(
@@ -54,25 +56,75 @@ def refine_hands(
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """:func:`refine_hand` for a batch (n, 9) at once: the refined postures and whether each
     reached ``aperture`` [m] within 0.1 mm (the rows :func:`refine_hand` would not return
-    ``None`` for)."""
+    ``None`` for).
+
+    Each Newton step asks about the rows still more than 1 um off alone, with the whole
+    batch's varying joints (:meth:`~prehension.model.Arm.pads`: the values of the whole
+    batch, bit for bit); a row that reached the aperture keeps its posture and its value.
+    """
     q = np.array(postures, dtype=np.float64, copy=True)
     fj = list(FINGER_JOINTS)
     lo, hi = arm.lower[fj], arm.upper[fj]
+    ap = np.zeros(len(q))
+    active = np.zeros(0, dtype=np.int64)
+    varying: NDArray[np.bool_] | None = None
     for _ in range(10):
-        ap = arm.aperture(q)
-        err = aperture - ap
-        if not np.any(np.abs(err) >= 1e-6):
+        now = varying_joints(q)
+        if varying is None or not np.array_equal(now, varying):
+            # (The batch's joints that vary changed: every row's value again, as the whole
+            # batch's would be.)
+            ap = _apertures(arm, q, now)
+            active = np.flatnonzero(np.abs(aperture - ap) >= 1e-6)
+        elif len(active):
+            ap[active] = _apertures(arm, q[active], now)
+            active = active[np.abs(aperture - ap[active]) >= 1e-6]
+        varying = now
+        if not len(active):
             break
-        grad = np.empty((len(q), len(fj)))
+        qa, apa = q[active], ap[active]
+        err = aperture - apa
+        grad = np.empty((len(active), len(fj)))
         for c, j in enumerate(fj):
-            dq = q.copy()
+            dq = qa.copy()
             dq[:, j] += 1e-6
-            grad[:, c] = (arm.aperture(dq) - ap) / 1e-6
-        move = np.abs(err) >= 1e-6
+            moved = now.copy()
+            moved[j] = bool(np.any(q[:, j] + 1e-6 != q[0, j] + 1e-6))
+            grad[:, c] = (_apertures(arm, dq, moved) - apa) / 1e-6
         step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
-        sel = np.ix_(np.flatnonzero(move), np.asarray(fj))
-        q[sel] = np.clip(q[sel] + step[move], lo, hi)
+        q[np.ix_(active, np.asarray(fj))] = np.clip(qa[:, fj] + step, lo, hi)
     return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
+
+
+def _apertures(
+    arm: Arm, postures: NDArray[np.float64], varying: NDArray[np.bool_]
+) -> NDArray[np.float64]:
+    """``arm.aperture`` of rows of a batch whose varying joints are ``varying`` [m]."""
+    index, thumb = arm.pads(postures, varying=varying)
+    return np.asarray(np.abs(index - thumb))
+
+
+class HandMemo:
+    """What hand re-choice found for one set of hand requirements (one way of taking the
+    object, within one plan), for a later round that meets the same candidates: the pools
+    refined (:func:`refine_hands`), by their bytes and aperture; each candidate's verdict,
+    by its bytes; each hand's grasp over the whole circle (:func:`circle_grasp`), by its
+    bytes.  The verdicts are those of the requirements alone (constraints 1-2): the same
+    whatever posture the finger travel cost is counted from."""
+
+    def __init__(self) -> None:
+        self.pools: dict[tuple[bytes, float], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
+        self.verdicts: dict[bytes, bool] = {}
+        self.grasps: dict[bytes, NDArray[np.float64] | None] = {}
+
+    def refined(
+        self, arm: Arm, pool: NDArray[np.float64], aperture: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """:func:`refine_hands` of ``pool``, computed once."""
+        key = (np.ascontiguousarray(pool).tobytes(), float(aperture))
+        found = self.pools.get(key)
+        if found is None:
+            found = self.pools[key] = refine_hands(arm, pool, aperture)
+        return found
 
 
 def other_hands(
@@ -83,6 +135,7 @@ def other_hands(
     count: int,
     spacing: float = np.radians(10.0),
     chunk: int = 16,
+    memo: HandMemo | None = None,
 ) -> list[NDArray[np.float64]]:
     """The hand's next-best goals: up to ``count`` other acceptable hands (constraints 1-3).
 
@@ -94,31 +147,51 @@ def other_hands(
     The hierarchy judges ``chunk`` candidates at a time (one batch of its levels instead
     of one per candidate); a candidate it accepts, or rejects by less than
     :data:`_NEAR_MISS` on every level it misses, is judged again alone, so the hands taken
-    are those of judging each alone, in the same order.
+    are those of judging each alone, in the same order.  ``memo``: the refined pools and
+    verdicts of earlier calls with the same requirements, used and extended (a candidate
+    judged before is not judged again).
     """
     fj = list(FINGER_JOINTS)
     out: list[NDArray[np.float64]] = []
     if count <= 0 or not len(pool):
         return out
     cost = hand.constraints[-1]
-    refined, converged = refine_hands(arm, pool, aperture)
+    if memo is None:
+        refined, converged = refine_hands(arm, pool, aperture)
+    else:
+        refined, converged = memo.refined(arm, pool, aperture)
+    verdicts = None if memo is None else memo.verdicts
     order = np.argsort(cost.evaluate(pool), kind="stable")
     order = order[converged[order]]
 
+    taken = np.zeros((0, len(fj)))
+
     def spaced(q: NDArray[np.float64]) -> bool:
-        return all(float(np.abs(q[fj] - t[fj]).max()) >= spacing for t in out)
+        # (Every taken hand at once: the same maxima, the same answer.)
+        return not len(out) or float(np.abs(taken - q[fj]).max(axis=1).min()) >= spacing
 
     for at in range(0, len(order), max(1, chunk)):
         rows = [int(i) for i in order[at : at + chunk] if spaced(refined[i])]
         if not rows:
             continue
-        values = hand.evaluate_all(refined[rows])
-        for i, vals in zip(rows, values):
+        keys = [refined[i].tobytes() for i in rows] if verdicts is not None else []
+        fresh = rows if verdicts is None else [i for i, k in zip(rows, keys) if k not in verdicts]
+        judged = dict(zip(fresh, hand.evaluate_all(refined[fresh]))) if fresh else {}
+        for n, i in enumerate(rows):
             q = refined[i]
-            if not spaced(q) or not _maybe_acceptable(hand, vals):
+            if not spaced(q):
                 continue
-            if hand.acceptable(hand.evaluate_all(q[None, :])[0]):
-                out.append(q)
+            if i in judged:
+                ok = _maybe_acceptable(hand, judged[i]) and hand.acceptable(
+                    hand.evaluate_all(q[None, :])[0]
+                )
+                if verdicts is not None:
+                    verdicts[keys[n]] = ok
+            else:
+                ok = verdicts is not None and verdicts[keys[n]]
+            if ok:
+                out.append(q.copy())
+                taken = np.vstack((taken, q[fj][None, :]))
                 if len(out) >= count:
                     return out
     return out
@@ -138,47 +211,6 @@ def _maybe_acceptable(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool
     )
 
 
-def arm_family(
-    arm: Arm,
-    goal: NDArray[np.float64],
-    centre: NDArray[np.float64],
-    span: float = np.radians(90.0),
-    step: float = np.radians(0.25),
-) -> NDArray[np.float64]:
-    """Arm postures that put the pads' midpoint exactly on ``centre`` with ``goal``'s hand.
-
-    With the hand's shape fixed they form a one-parameter family, indexed by the hand's
-    angle; this samples it within ``span`` of ``goal``'s hand angle every ``step``: shoulder
-    and elbow by two-link inverse kinematics (the elbow's positive branch, Table 1), the wrist
-    from the hand angle.  Only members within the joint limits are returned, shape (n, 9).
-    """
-    pts = arm.planar(goal)
-    phi0 = float(pts.hand_angle)
-    c, s_ = np.cos(phi0), np.sin(phi0)
-    rel = arm.grasp_point(goal) - pts.wrist
-    in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
-    phi = phi0 + np.arange(-span, span + step / 2, step)
-    cp, sp = np.cos(phi), np.sin(phi)
-    wrist = centre[None, :] - np.stack(
-        (cp * in_hand[0] - sp * in_hand[1], sp * in_hand[0] + cp * in_hand[1]), axis=1
-    )
-    l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
-    l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
-    d = wrist - arm.shoulder_xy
-    cos_e = ((d**2).sum(axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
-    ok = np.abs(cos_e) <= 1.0
-    elbow = np.arccos(np.clip(cos_e, -1.0, 1.0))
-    shoulder = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(
-        l2 * np.sin(elbow), l1 + l2 * np.cos(elbow)
-    )
-    shoulder = (shoulder + np.pi) % (2 * np.pi) - np.pi
-    wrist_angle = (phi - shoulder - elbow + np.pi) % (2 * np.pi) - np.pi
-    family = np.repeat(goal[None, :], len(phi), axis=0)
-    family[:, 0], family[:, 1], family[:, 2] = shoulder, elbow, wrist_angle
-    ok &= arm.in_limits(family)
-    return family[ok]
-
-
 def refine_arm(
     arm: Arm,
     goal: NDArray[np.float64],
@@ -194,13 +226,30 @@ def refine_arm(
     [rad] of ``goal``'s) whose body is clear (constraint 4, MuJoCo) and, for a grasp axis,
     whose pad line lies along it (constraint 5); ``None`` if none is.
     """
-    family = on_axis(arm_family(arm, goal, centre, span), on_target)
-    if not len(family):
-        return None
-    for i in np.argsort(cost.evaluate(family), kind="stable"):
-        if clear.evaluate(family[i : i + 1])[0] == 0.0:
-            return family[i].copy()
-    return None
+    return Members(arm, goal, centre, cost, clear, on_target, span).cheapest_clear()
+
+
+def refine_arm_widening(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+    on_target: GraspOnTarget | None = None,
+) -> NDArray[np.float64] | None:
+    """:func:`refine_arm` within a quarter turn of ``goal``'s hand angle, and, if no member
+    there is clear (a start far from the object's side), over the whole circle: the answer of
+    ``refine_arm(...)``, else of ``refine_arm(..., np.pi)``.
+
+    The whole circle's members at the hand angles that the quarter turn found missing
+    constraint 4 by more than :data:`~prehension.grasp_family.SURE_MISS` are not asked about
+    again (:meth:`Members.cheapest_clear`)."""
+    near = Members(arm, goal, centre, cost, clear, on_target, np.radians(90.0))
+    found = near.cheapest_clear()
+    if found is not None:
+        return found
+    circle = Members(arm, goal, centre, cost, clear, on_target, np.pi)
+    return circle.cheapest_clear(known=near.misses_by_step())
 
 
 def sparse_refine(
@@ -216,19 +265,45 @@ def sparse_refine(
     members first (cheapest first), then, around the first clear one, the cheapest clear
     member of the full family within one spacing of it; ``None`` if no spaced member is
     clear.  The cheap test of a hand that hand re-choice tries."""
-    family = on_axis(arm_family(arm, goal, centre, np.pi), on_target)
-    if not len(family):
+    return _sparse(Members(arm, goal, centre, cost, clear, on_target, np.pi), members)
+
+
+def circle_grasp(
+    arm: Arm,
+    hand: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    cost: TravelCost,
+    clear: BodyClear,
+    on_target: GraspOnTarget | None = None,
+    members: int = 96,
+) -> NDArray[np.float64] | None:
+    """Hand re-choice's test of one hand: :func:`sparse_refine`'s screen, and, if it finds a
+    clear member, the cheapest clear member of the whole circle (``refine_arm(..., np.pi)``);
+    ``None`` if the screen finds none.  The answers of the two calls, with each member's
+    body asked about once (both scan the same family)."""
+    family = Members(arm, hand, centre, cost, clear, on_target, np.pi)
+    screened = _sparse(family, members)
+    if screened is None:
         return None
-    stride = max(1, len(family) // members)
-    coarse = np.arange(0, len(family), stride)
-    costs = cost.evaluate(family)
-    for i in coarse[np.argsort(costs[coarse], kind="stable")]:
-        if clear.evaluate(family[i : i + 1])[0] != 0.0:
+    exact = family.cheapest_clear()
+    return screened if exact is None else exact
+
+
+def _sparse(family: Members, members: int) -> NDArray[np.float64] | None:
+    """:func:`sparse_refine` over the members of ``family``."""
+    n = len(family.postures)
+    if not n:
+        return None
+    stride = max(1, n // members)
+    coarse = np.arange(0, n, stride)
+    costs = family.costs
+    for i in coarse[np.argsort(costs[coarse], kind="stable")].tolist():
+        if family.miss(i) != 0.0:
             continue
-        near = np.arange(max(0, i - stride + 1), min(len(family), i + stride))
-        for j in near[np.argsort(costs[near], kind="stable")]:
-            if j == i or clear.evaluate(family[j : j + 1])[0] == 0.0:
-                return family[j].copy()
+        near = np.arange(max(0, i - stride + 1), min(n, i + stride))
+        for j in near[np.argsort(costs[near], kind="stable")].tolist():
+            if j == i or family.miss(j) == 0.0:
+                return family.postures[j].copy()
     return None
 
 
@@ -260,9 +335,17 @@ def arm_alternatives(
     return out
 
 
-def on_axis(family: NDArray[np.float64], on_target: GraspOnTarget | None) -> NDArray[np.float64]:
-    """The members of an arm family whose pad line lies along ``on_target``'s grasp axis
-    (all of them for a round object)."""
-    if on_target is None or on_target.direction is None or not len(family):
-        return family
-    return family[on_target.evaluate(family) == 0.0]
+__all__ = [
+    "HandMemo",
+    "Members",
+    "arm_alternatives",
+    "arm_family",
+    "circle_grasp",
+    "on_axis",
+    "other_hands",
+    "refine_arm",
+    "refine_arm_widening",
+    "refine_hand",
+    "refine_hands",
+    "sparse_refine",
+]

@@ -1,0 +1,160 @@
+"""The arm postures that grasp with a fixed hand, and their body checks, asked once.
+
+With the hand's shape fixed, the arm postures that put the pads' midpoint exactly on the
+object's centre form a one-parameter family indexed by the hand's angle (:func:`arm_family`).
+The refinements (:mod:`prehension.refine`) scan its members cheapest first for one whose
+body is clear (constraint 4); :class:`Members` asks MuJoCo about each member at most once,
+however many scans of the same family ask, and hands its answers to a wider sampling of the
+family around the same hand angle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from prehension.costs import TravelCost
+from prehension.goal_requirements import BodyClear, GraspOnTarget
+from prehension.model import Arm
+
+#: Constraint 4's miss [m] beyond which a member's verdict holds for the member of another
+#: sampling of the family at the same hand angle (the two angles differ in their last bits;
+#: a body that misses its clearance by a tenth of a millimetre still misses it there).
+SURE_MISS = 1e-4
+
+#: The hand angle's step between members [rad].
+STEP = np.radians(0.25)
+
+
+def arm_family(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    span: float = np.radians(90.0),
+    step: float = STEP,
+) -> NDArray[np.float64]:
+    """Arm postures that put the pads' midpoint exactly on ``centre`` with ``goal``'s hand.
+
+    With the hand's shape fixed they form a one-parameter family, indexed by the hand's
+    angle; this samples it within ``span`` of ``goal``'s hand angle every ``step``: shoulder
+    and elbow by two-link inverse kinematics (the elbow's positive branch, Table 1), the wrist
+    from the hand angle.  Only members within the joint limits are returned, shape (n, 9).
+    """
+    return _sampled(arm, goal, centre, span, step)[0]
+
+
+def _sampled(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    span: float,
+    step: float,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`arm_family`, and each member's hand angle in steps from ``goal``'s (n,)."""
+    pts = arm.planar(goal)
+    phi0 = float(pts.hand_angle)
+    c, s_ = np.cos(phi0), np.sin(phi0)
+    rel = arm.grasp_point(goal) - pts.wrist
+    in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
+    offsets = np.arange(-span, span + step / 2, step)
+    phi = phi0 + offsets
+    cp, sp = np.cos(phi), np.sin(phi)
+    wrist = centre[None, :] - np.stack(
+        (cp * in_hand[0] - sp * in_hand[1], sp * in_hand[0] + cp * in_hand[1]), axis=1
+    )
+    l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
+    l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
+    d = wrist - arm.shoulder_xy
+    cos_e = ((d**2).sum(axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
+    ok = np.abs(cos_e) <= 1.0
+    elbow = np.arccos(np.clip(cos_e, -1.0, 1.0))
+    shoulder = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(
+        l2 * np.sin(elbow), l1 + l2 * np.cos(elbow)
+    )
+    shoulder = (shoulder + np.pi) % (2 * np.pi) - np.pi
+    wrist_angle = (phi - shoulder - elbow + np.pi) % (2 * np.pi) - np.pi
+    family = np.repeat(goal[None, :], len(phi), axis=0)
+    family[:, 0], family[:, 1], family[:, 2] = shoulder, elbow, wrist_angle
+    ok &= arm.in_limits(family)
+    steps = np.rint(offsets / step).astype(np.int64)
+    return family[ok], steps[ok]
+
+
+def on_axis(family: NDArray[np.float64], on_target: GraspOnTarget | None) -> NDArray[np.float64]:
+    """The members of an arm family whose pad line lies along ``on_target``'s grasp axis
+    (all of them for a round object)."""
+    return family[_on_axis(family, on_target)]
+
+
+def _on_axis(family: NDArray[np.float64], on_target: GraspOnTarget | None) -> NDArray[np.bool_]:
+    if on_target is None or on_target.direction is None or not len(family):
+        return np.ones(len(family), dtype=bool)
+    return np.asarray(on_target.evaluate(family) == 0.0)
+
+
+class Members:
+    """The members of :func:`arm_family` on the grasp axis (:func:`on_axis`), their travel
+    costs, and constraint 4's miss of each, asked of MuJoCo at most once.
+
+    Args:
+        arm: the arm's kinematics.
+        goal: the posture whose hand the family keeps [rad], shape (9,).
+        centre: the grasp point (x, y) [m].
+        cost: constraint 6, the arm's travel cost.
+        clear: constraint 4, the body clear at the goal.
+        on_target: constraint 5, whose grasp axis the pad line must lie along.
+        span: the hand angles sampled around ``goal``'s [rad].
+
+    Attributes:
+        postures: the members, shape (n, 9).
+        steps: each member's hand angle in steps of :data:`STEP` from ``goal``'s, (n,).
+        costs: each member's travel cost, (n,).
+    """
+
+    def __init__(
+        self,
+        arm: Arm,
+        goal: NDArray[np.float64],
+        centre: NDArray[np.float64],
+        cost: TravelCost,
+        clear: BodyClear,
+        on_target: GraspOnTarget | None = None,
+        span: float = np.radians(90.0),
+    ) -> None:
+        family, steps = _sampled(arm, goal, centre, span, STEP)
+        keep = _on_axis(family, on_target)
+        self.postures, self.steps = family[keep], steps[keep]
+        self.costs = cost.evaluate(self.postures) if len(self.postures) else np.zeros(0)
+        self._clear = clear
+        self._misses: dict[int, float] = {}
+
+    def miss(self, i: int) -> float:
+        """Constraint 4's miss of member ``i`` [m] (0: clear), asked of MuJoCo once."""
+        value = self._misses.get(i)
+        if value is None:
+            value = self._misses[i] = float(self._clear.evaluate(self.postures[i : i + 1])[0])
+        return value
+
+    def cheapest_clear(
+        self, known: Mapping[int, float] | None = None
+    ) -> NDArray[np.float64] | None:
+        """The cheapest member whose body is clear (a copy), ``None`` if none is.
+
+        Args:
+            known: misses [m] found for members of another sampling of the same family (the
+                same ``goal`` and ``centre``) by their hand-angle steps; a member whose
+                step missed there by more than :data:`SURE_MISS` misses here too and is
+                not asked about.
+        """
+        for i in np.argsort(self.costs, kind="stable").tolist():
+            if known is not None and known.get(int(self.steps[i]), 0.0) > SURE_MISS:
+                continue
+            if self.miss(i) == 0.0:
+                return self.postures[i].copy()
+        return None
+
+    def misses_by_step(self) -> dict[int, float]:
+        """The misses asked about so far [m], by their members' hand-angle steps."""
+        return {int(self.steps[i]): value for i, value in self._misses.items()}
