@@ -34,7 +34,7 @@ from prehension.grasp_axes import grasp_options
 from prehension.model import ARM_JOINTS, FINGER_JOINTS, varying_joints
 from prehension.movement import Trajectory
 from prehension.planner import Planner, PlannerParams
-from prehension.scene import Cylinder, compose
+from prehension.scene import Box, Cylinder, compose
 from prehension.search import (
     SearchOutcome,
     diffuse,
@@ -798,3 +798,44 @@ def test_the_hands_least_distance_is_numpys_least_over_its_contacts() -> None:
         assert type(got) is float and got == float(want)
         many += d.ncon >= 4
     assert many > 100
+
+
+def test_the_bodys_least_distances_are_numpys_least_over_its_contacts() -> None:
+    """``min_distance`` (with and without the object) and ``min_distances`` take their
+    least in Python floats: bit for bit NumPy's least over the contact arrays, the grip
+    clearance taken off each pair, the object's pairs or all but the obstacles' left out,
+    for random postures among an object and obstacles (many contacts each)."""
+    scene = compose(
+        Cylinder(pos=(0.0, 0.5), diameter=0.05),
+        [Cylinder(pos=(-0.04, 0.40), diameter=0.03), Box(pos=(0.09, 0.5), size=(0.04, 0.04, 0.1))],
+    )
+    checker = CollisionChecker(scene, grip_clearance=0.008)
+    m = checker.model
+    body = m.geom_bodyid
+    obj = body == body[scene.object_geom]
+    obstacle = np.zeros(m.ngeom, dtype=bool)
+    obstacle[list(scene.obstacle_geoms)] = True
+    rng = np.random.default_rng(3)
+    lo, hi = scene.arm.lower, scene.arm.upper
+    goal = Planner(PlannerParams(), rng=np.random.default_rng(0)).plan(scene).goal
+    centres = np.repeat(np.stack([scene.start, goal]), 300, axis=0)
+    postures = np.clip(centres + rng.normal(0.0, 0.2, centres.shape), lo, hi)
+    with_obstacle = with_object = 0
+    for q in postures:
+        alone = checker.min_distance(q, with_object=False)
+        both, near = checker.min_distances(q)
+        got = checker.min_distance(q)
+        d = checker.data
+        if not d.ncon:
+            assert got == alone == both == near == checker.margin
+            continue
+        a, b = d.contact.geom[:, 0], d.contact.geom[:, 1]
+        dist = d.contact.dist - checker.extra[a, b]
+        keep = ~(obj[a] | obj[b])
+        hit = obstacle[a] | obstacle[b]
+        assert type(got) is float and got == both == float(dist.min())
+        assert alone == (float(dist[keep].min()) if keep.any() else checker.margin)
+        assert near == (float(dist[hit].min()) if hit.any() else checker.margin)
+        with_obstacle += d.ncon >= 3 and hit.any()
+        with_object += d.ncon >= 3 and not keep.all()
+    assert with_obstacle > 20 and with_object > 20

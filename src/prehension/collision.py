@@ -120,11 +120,9 @@ class CollisionChecker:
         self.home_object = self.data.qpos[self.obj_adr : self.obj_adr + 7].copy()
         self.hand_pairs = prep.hand_pairs
         self.extra = prep.extra
-        self._extra_flat = prep.extra.ravel()
         self._extra_rows = prep.extra_rows
-        self._ngeom = prep.model.ngeom
-        self._object_flat = prep.object_flat
-        self._obstacle_flat = prep.obstacle_flat
+        self._object_rows = prep.object_rows
+        self._obstacle_rows = prep.obstacle_rows
         self._arm_bodies = prep.arm_bodies
         self._arm_sites = prep.arm_sites
         self._moved = prep.moved
@@ -166,16 +164,16 @@ class CollisionChecker:
         d = self._collide(posture)
         if not d.ncon:
             return self.margin
+        # (The few contacts one by one in Python floats: the same differences and the same
+        # least as NumPy's over the strided contact fields, at half the cost.)
         contact = d.contact
-        geom = contact.geom
-        # The collision bits already drop every pair without a part of the body.
-        pair = geom[:, 0] * self._ngeom + geom[:, 1]
-        dist = contact.dist - self._extra_flat[pair]
-        if not with_object:
-            dist = dist[~self._object_flat[pair]]
-            if not dist.size:
-                return self.margin
-        return float(dist.min())
+        extra = self._extra_rows
+        pairs = zip(contact.dist.tolist(), contact.geom.tolist())
+        if with_object:
+            return min([x - extra[a][b] for x, (a, b) in pairs])
+        drop = self._object_rows  # (the collision bits already drop pairs without the body)
+        dist = [x - extra[a][b] for x, (a, b) in pairs if not drop[a][b]]
+        return min(dist) if dist else self.margin
 
     def min_distances(self, posture: NDArray[np.float64]) -> tuple[float, float]:
         """:meth:`min_distance`, and the smallest distance of the body to the obstacles alone,
@@ -183,11 +181,15 @@ class CollisionChecker:
         d = self._collide(posture)
         if not d.ncon:
             return self.margin, self.margin
-        geom = d.contact.geom
-        pair = geom[:, 0] * self._ngeom + geom[:, 1]
-        dist = d.contact.dist - self._extra_flat[pair]
-        near = self._obstacle_flat[pair]
-        return float(dist.min()), float(dist[near].min()) if near.any() else self.margin
+        contact = d.contact
+        extra, obstacle = self._extra_rows, self._obstacle_rows
+        dist, near = [], []
+        for x, (a, b) in zip(contact.dist.tolist(), contact.geom.tolist()):
+            v = x - extra[a][b]
+            dist.append(v)
+            if obstacle[a][b]:
+                near.append(v)
+        return min(dist), min(near) if near else self.margin
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at
@@ -376,12 +378,12 @@ class _Prepared:
     hand_qpos: NDArray[np.float64]
     hand_pairs: NDArray[np.bool_]
     extra: NDArray[np.float64]
-    object_flat: NDArray[np.bool_]
-    obstacle_flat: NDArray[np.bool_]
     arm_bodies: NDArray[np.int64]
     arm_sites: NDArray[np.int64]
     moved: NDArray[np.bool_]
     extra_rows: list[list[float]]
+    object_rows: list[list[bool]]
+    obstacle_rows: list[list[bool]]
     spare: list[tuple[mujoco.MjData, mujoco.MjData]] = field(default_factory=list)
 
 
@@ -482,12 +484,9 @@ def _prepare(
     others = hand & ~distal
     extra[np.ix_(others, obj)] = grip_clearance
     extra[np.ix_(obj, others)] = grip_clearance
-    # The object's pairs, flat as ``_extra_flat``: dropped where ``with_object=False``.
-    object_flat = (obj[:, None] | obj[None, :]).ravel()
-    # Pairs with an obstacle in them, flat as ``_extra_flat``.
+    # The geoms of the obstacles (their pairs: min_distances' second answer).
     obstacle = np.zeros(ng, dtype=bool)
     obstacle[list(scene.obstacle_geoms)] = True
-    obstacle_flat = (obstacle[:, None] | obstacle[None, :]).ravel()
     arm_bodies = np.unique(m.geom_bodyid[arm])
     # The chain's points beyond its joints: the tips and the pads (not the grasp site,
     # a tool point in front of the palm).
@@ -508,12 +507,13 @@ def _prepare(
         hand_data.qpos.copy(),
         hand_pairs,
         extra,
-        object_flat,
-        obstacle_flat,
         arm_bodies,
         arm_sites,
         moved,
         extra.tolist(),
+        # (The pair tables as nested lists: the checks read a few entries at a time.)
+        (obj[:, None] | obj[None, :]).tolist(),
+        (obstacle[:, None] | obstacle[None, :]).tolist(),
     )
 
 
