@@ -18,7 +18,6 @@ from prehension.record import Record
 from prehension.replay_rollout import available
 from prehension.scene import Cylinder, Scene, compose, default_scene_spec
 from prehension.simulate import ReplayParams, _Replay, replay
-from prehension.transport_shift import grasp_features
 
 pytestmark = pytest.mark.skipif(not available(), reason="needs mujoco.batch (MuJoCo 4)")
 
@@ -143,19 +142,6 @@ def test_grip_targets_are_the_numpy_formulas_bits(plans) -> None:
             want[idx] = grip.base[idx] + tau / run.kp[idx]
         got = grip.targets(grip.base, case)
         assert got.tobytes() == want.tobytes()
-
-
-def test_grasp_features_are_the_planar_kinematics_bits() -> None:
-    arm = compose(default_scene_spec()).arm
-    rng = np.random.default_rng(11)
-    for shape in ((1, 9), (4, 9), (257, 9), (9,)):
-        q = rng.uniform(arm.lower, arm.upper, size=shape)
-        pts = arm.planar(q)
-        want = np.concatenate(
-            (0.5 * (pts.index_pad + pts.thumb_pad), pts.hand_angle[..., None]), axis=-1
-        )
-        got = grasp_features(arm, q)
-        assert got.shape == want.shape and got.tobytes() == want.tobytes()
 
 
 def test_rollout_setting_is_checked() -> None:

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from prehension.measures import physics_summary
-from prehension.model import ARM_JOINTS
+from prehension.model import ARM_JOINTS, Arm
 from prehension.movement import Trajectory
 from prehension.planner import Planner, PlannerParams
 from prehension.scene import Cylinder, Scene, compose, default_scene_spec
 from prehension.simulate import ReplayParams, _Replay, replay
-from prehension.transport_shift import arm_shift, grasp_features
+from prehension.transport_shift import arm_shift
 
 #: A start posture (Table 1 order) from which the planner reaches the cylinder below with the
 #: elbow nearly stretched (0.06 rad from its limit of 0).
@@ -36,10 +36,17 @@ def stretched() -> Case:
     return scene, plan.goal, plan.trajectory
 
 
+def _grasp_point_and_angle(arm: Arm, postures: np.ndarray) -> np.ndarray:
+    """The grasp point (the pads' midpoint) [m] and the hand angle [rad], (k, 3)."""
+    pts = arm.planar(postures)
+    mid = 0.5 * (pts.index_pad + pts.thumb_pad)
+    return np.concatenate((mid, pts.hand_angle[..., None]), axis=-1)
+
+
 def _moved(scene: Scene, posture: np.ndarray, arm: np.ndarray) -> np.ndarray:
     q = posture.copy()
     q[list(ARM_JOINTS)] = arm
-    f = grasp_features(scene.arm, np.stack((posture, q)))
+    f = _grasp_point_and_angle(scene.arm, np.stack((posture, q)))
     return np.asarray(f[1] - f[0])
 
 
@@ -92,7 +99,7 @@ def test_stretched_grasp_carries_its_object(stretched: Case) -> None:
 
 def test_plain_float_features_are_the_arrays_to_rounding() -> None:
     """The Newton steps' one-posture kinematics (Python's complex arithmetic) match
-    :func:`grasp_features` (NumPy's) to a few units in the last place."""
+    :meth:`Arm.planar` (NumPy's) to a few units in the last place."""
     from prehension.transport_shift import _SEGMENTS, _features
 
     arm = compose(default_scene_spec()).arm
@@ -101,7 +108,7 @@ def test_plain_float_features_are_the_arrays_to_rounding() -> None:
     shoulder = complex(*arm.shoulder_xy)
     rng = np.random.default_rng(5)
     q = rng.uniform(arm.lower, arm.upper, size=(500, 9))
-    want = grasp_features(arm, q)
+    want = _grasp_point_and_angle(arm, q)
     got = np.array([_features(offsets, shoulder, row.tolist()) for row in q])
     assert np.abs(got - want).max() < 1e-15
     assert (got[:, 2] == want[:, 2]).all()  # the hand angle: the same sums

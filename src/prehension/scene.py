@@ -433,8 +433,8 @@ def compose_spec(spec: SceneSpec) -> tuple[mujoco.MjSpec, Target, tuple[str, ...
 
 #: ``scene.xml``'s spec with its textures' texels (:func:`_pregenerated_textures`), by path:
 #: parsed once per process, and each scene composed on a copy of it.
-_BASE_SPECS: dict[str, mujoco.MjSpec] = {}
-_BASE_LOCK = threading.Lock()
+_PARSED_SCENE_FILES: dict[str, mujoco.MjSpec] = {}
+_PARSED_LOCK = threading.Lock()
 
 
 def _base_spec() -> mujoco.MjSpec:
@@ -444,12 +444,12 @@ def _base_spec() -> mujoco.MjSpec:
     several times the copy; the copy compiles to the same model, array for array.
     """
     path = str(model_path("scene.xml"))
-    with _BASE_LOCK:
-        base = _BASE_SPECS.get(path)
+    with _PARSED_LOCK:
+        base = _PARSED_SCENE_FILES.get(path)
         if base is None:
             base = mujoco.MjSpec.from_file(path)
             _pregenerated_textures(base)
-            _BASE_SPECS[path] = base
+            _PARSED_SCENE_FILES[path] = base
         return base.copy()
 
 

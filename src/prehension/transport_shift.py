@@ -30,42 +30,13 @@ DAMPING = 1e-3
 ITERATIONS = 60
 
 
-def grasp_features(arm: Arm, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The grasp point (x, y) [m] (the pads' midpoint) and the hand angle [rad] of each
-    posture, shape (k, 3), for postures of shape (k, 9).
-
-    :meth:`Arm.planar`'s equation 2 along the two pads' chains only, operation for operation
-    (the same bits), without the other points.
-    """
-    q = np.asarray(postures, dtype=np.float64)
-    o = arm._complex_offsets
-    a_upper = q[..., 0]
-    a_fore = a_upper + q[..., 1]
-    a_hand = a_fore + q[..., 2]
-    a_i1 = a_hand + q[..., 4]
-    a_i2 = a_i1 + q[..., 5]
-    a_i3 = a_i2 + q[..., 6]
-    a_t1 = a_hand + q[..., 3]
-    a_t2 = a_t1 + q[..., 7]
-    a_t3 = a_t2 + q[..., 8]
-    turn = np.exp(1j * np.stack((a_upper, a_fore, a_hand, a_i1, a_i2, a_i3, a_t1, a_t2, a_t3)))
-    shoulder = np.broadcast_to(complex(*arm.shoulder_xy), q.shape[:-1])
-    wrist = (shoulder + o["upper"] * turn[0]) + o["fore"] * turn[1]
-    i3 = ((wrist + o["palm"] * turn[2]) + o["i1"] * turn[3]) + o["i2"] * turn[4]
-    t3 = ((wrist + o["thumb0"] * turn[2]) + o["t1"] * turn[6]) + o["t2"] * turn[7]
-    index_pad = i3 + o["ipad"] * turn[5]
-    thumb_pad = t3 + o["tpad"] * turn[8]
-    x = 0.5 * (index_pad.real + thumb_pad.real)
-    y = 0.5 * (index_pad.imag + thumb_pad.imag)
-    return np.stack((x, y, a_hand), axis=-1)
-
-
 def _features(
     offsets: tuple[complex, ...], shoulder: complex, q: list[float]
 ) -> tuple[float, float, float]:
-    """:func:`grasp_features` of one posture ``q`` (nine floats) in Python's complex
-    arithmetic: the same formulas, each product rounded once (NumPy's vectorised complex
-    product may fuse a multiply and an add, so the last bit can differ)."""
+    """The grasp point (x, y) [m] (the pads' midpoint) and the hand's angle [rad] of one
+    posture ``q`` (nine floats): :meth:`Arm.planar`'s equation 2 along the two pads' chains
+    only, in Python's complex arithmetic (each product rounded once; NumPy's vectorised
+    complex product may fuse a multiply and an add, so the last bit can differ)."""
     upper, fore, palm, i1, i2, ipad, thumb0, t1, t2, tpad = offsets
     a_upper = q[0]
     a_fore = a_upper + q[1]
@@ -182,4 +153,4 @@ def arm_shift(
 _SEGMENTS = ("upper", "fore", "palm", "i1", "i2", "ipad", "thumb0", "t1", "t2", "tpad")
 
 
-__all__ = ["DAMPING", "ITERATIONS", "STEP_LIMIT", "arm_shift", "grasp_features"]
+__all__ = ["DAMPING", "ITERATIONS", "STEP_LIMIT", "arm_shift"]
