@@ -31,7 +31,9 @@ class _Registered(threading.local):
         self.angles = np.zeros((9, 0))
         self.index: Sequence[NDArray[np.int64] | int] = ()
         self.turns: NDArray[np.complex128] | None = None
-        self.changes: NDArray[np.int64] | None = None
+        self.changes: NDArray[np.bool_] | None = None
+        self.varying: dict[tuple[int, int], NDArray[np.bool_]] = {}
+        self.views: dict[int, tuple[NDArray[np.float64], slice]] = {}
         self.address = 0
 
 
@@ -57,16 +59,23 @@ def register(
     last = _LAST
     last.postures, last.columns, last.angles, last.index = postures, columns, angles, index
     last.turns = last.changes = None
+    last.varying, last.views = {}, {}
     last.address = int(postures.__array_interface__["data"][0])
 
 
 def _rows(postures: NDArray[np.float64]) -> slice | None:
     """The rows of the registered batch that ``postures`` is (itself or a row slice of it)."""
-    whole = _LAST.postures
+    last = _LAST
+    whole = last.postures
     if whole is None:
         return None
     if postures is whole:
         return slice(0, len(postures))
+    # (A view asked about before: its rows as found then, the view kept so that its id
+    # stays its own until the next registration.)
+    seen = last.views.get(id(postures))
+    if seen is not None and seen[0] is postures:
+        return seen[1]
     if (
         not isinstance(postures, np.ndarray)
         or postures.ndim != 2
@@ -76,11 +85,13 @@ def _rows(postures: NDArray[np.float64]) -> slice | None:
     ):
         return None
     start, rest = divmod(
-        int(postures.__array_interface__["data"][0]) - _LAST.address, postures.strides[0]
+        int(postures.__array_interface__["data"][0]) - last.address, postures.strides[0]
     )
-    if rest or start < 0 or start + postures.shape[0] > len(_LAST.columns[0]):
+    if rest or start < 0 or start + postures.shape[0] > len(last.columns[0]):
         return None
-    return slice(start, start + len(postures))
+    rows = slice(start, start + len(postures))
+    last.views[id(postures)] = (postures, rows)
+    return rows
 
 
 def holds(postures: NDArray[np.float64]) -> bool:
@@ -90,43 +101,51 @@ def holds(postures: NDArray[np.float64]) -> bool:
 
 def varying(postures: NDArray[np.float64]) -> NDArray[np.bool_] | None:
     """Which joints' angles differ within the registered batch (or rows of it), shape
-    (9,): ``(postures != postures[0]).any(axis=0)``, from the count of changes between
-    consecutive rows of each column, counted once per batch (its angles are numbers, each
-    equal to itself); ``None`` for any other batch."""
+    (9,): ``(postures != postures[0]).any(axis=0)``, from whether each column changes
+    between consecutive rows, found once per batch (its angles are numbers, each equal to
+    itself) and asked over the rows' steps, column by column; ``None`` for any other
+    batch."""
     rows = _rows(postures)
     if rows is None:
         return None
     last = _LAST
     if rows.stop - rows.start < 2:
         return np.zeros(len(last.columns), dtype=bool)
-    if last.changes is None:
-        step = last.columns[:, 1:] != last.columns[:, :-1]
-        last.changes = np.zeros(last.columns.shape, dtype=np.int64)
-        np.cumsum(step, axis=1, out=last.changes[:, 1:])
-    return np.asarray(last.changes[:, rows.stop - 1] != last.changes[:, rows.start])
+    known = last.varying.get((rows.start, rows.stop))
+    if known is None:
+        if last.changes is None:
+            last.changes = last.columns[:, 1:] != last.columns[:, :-1]
+        known = last.changes[:, rows.start : rows.stop - 1].any(axis=1)
+        last.varying[rows.start, rows.stop] = known
+    return known.copy()
 
 
 def turns(
-    postures: NDArray[np.float64], joints: NDArray[np.bool_]
+    postures: NDArray[np.float64],
+    joints: NDArray[np.bool_],
+    rows: NDArray[np.int64] | None = None,
 ) -> NDArray[np.complex128] | None:
-    """``np.exp(1j * postures[:, joints]).T`` of the registered batch (or rows of it), shape
-    (joints, n), computed once per angle of the table and gathered (the same complex
-    exponential of the same angle, bit for bit); ``None`` for any other batch."""
-    rows = _rows(postures)
-    if rows is None:
+    """``np.exp(1j * postures[rows][:, joints]).T`` of the registered batch (or rows of
+    it; ``rows`` default all), shape (joints, n), computed once per angle of the table and
+    gathered (the same complex exponential of the same angle, bit for bit); ``None`` for
+    any other batch."""
+    span = _rows(postures)
+    if span is None:
         return None
     last = _LAST
     if last.turns is None:
         last.turns = np.exp(1j * last.angles)
     table = last.turns
     chosen = np.flatnonzero(joints)
-    out = np.empty((len(chosen), rows.stop - rows.start), dtype=np.complex128)
+    n = span.stop - span.start if rows is None else len(rows)
+    out = np.empty((len(chosen), n), dtype=np.complex128)
     for k, j in enumerate(chosen.tolist()):
         at = last.index[j]
         if isinstance(at, int):
             out[k] = table[j, at]
         else:
-            np.take(table[j], at[rows], out=out[k])
+            at = at[span] if rows is None else at[span][rows]
+            np.take(table[j], at, out=out[k])
     return out
 
 

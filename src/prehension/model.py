@@ -333,7 +333,10 @@ class Arm:
         )
 
     def pads(
-        self, posture: NDArray[np.float64], varying: NDArray[np.bool_] | None = None
+        self,
+        posture: NDArray[np.float64],
+        varying: NDArray[np.bool_] | None = None,
+        turns: NDArray[np.complex128] | None = None,
     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
         """The two pad points as complex numbers x + iy [m], each of shape (...).
 
@@ -348,6 +351,7 @@ class Arm:
             varying: which joints to treat as varying, shape (9,); default those whose angle
                 differs within the batch.  Rows of a larger batch, given that batch's
                 ``varying``, get its values bit for bit (:func:`varying_joints`).
+            turns: ``np.exp(1j * posture[:, varying]).T`` where known, (varying joints, n).
         """
         q = np.asarray(posture, dtype=np.float64)
         o = self._complex_offsets
@@ -357,7 +361,8 @@ class Arm:
             return empty, empty.copy()
         if varying is None:
             varying = varying_joints(flat)
-        turns = lattice.turns(q, varying)  # (varying joints, n)
+        if turns is None:
+            turns = lattice.turns(q, varying)  # (varying joints, n)
         if turns is None:
             turns = np.exp(1j * flat[:, varying]).T
         e: list[Any] = []

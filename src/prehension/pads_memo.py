@@ -130,7 +130,9 @@ def rows_pads(
         memo.start(arm, postures)
     missing = rows[~memo.known[rows]]
     if len(missing):
-        index, thumb = arm.pads(postures[missing], varying=memo.varying)
+        # (A batch of shells: the rows' complex exponentials gathered from its table.)
+        turns = None if memo.varying is None else lattice.turns(postures, memo.varying, missing)
+        index, thumb = arm.pads(postures[missing], varying=memo.varying, turns=turns)
         memo.index[missing], memo.thumb[missing] = index, thumb
         memo.known[missing] = True
     return memo.index[rows], memo.thumb[rows]

@@ -64,7 +64,17 @@ def shell_offsets(k: int, n: int, budget: int, rng: np.random.Generator) -> NDAr
     out = rng.integers(-k, k + 1, size=(budget, n))
     face = rng.integers(0, n, size=budget)
     sign = np.where(rng.random(budget) < 0.5, -k, k)
-    out.reshape(-1)[np.arange(budget) * n + face] = sign  # (row, face) of the C-order rows
+    face += _row_starts(budget, n)  # (row, face) of the C-order rows
+    out.reshape(-1)[face] = sign
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _row_starts(rows: int, n: int) -> NDArray[np.int64]:
+    """Where each row of a C-order (rows, n) array starts in its flat order, shape (rows,)
+    (computed once per shape; read-only)."""
+    out = np.arange(rows, dtype=np.int64) * n
+    out.flags.writeable = False
     return out
 
 
