@@ -113,9 +113,10 @@ def varying(postures: NDArray[np.float64]) -> NDArray[np.bool_] | None:
         return np.zeros(len(last.columns), dtype=bool)
     known = last.varying.get((rows.start, rows.stop))
     if known is None:
-        if last.changes is None:
-            last.changes = last.columns[:, 1:] != last.columns[:, :-1]
-        known = last.changes[:, rows.start : rows.stop - 1].any(axis=1)
+        changes = last.changes
+        if changes is None:
+            changes = last.changes = np.asarray(last.columns[:, 1:] != last.columns[:, :-1])
+        known = np.asarray(changes[:, rows.start : rows.stop - 1].any(axis=1))
         last.varying[rows.start, rows.stop] = known
     return known.copy()
 
