@@ -299,7 +299,6 @@ class Hierarchy:
         # Cheap levels, top down, over the whole batch (a level's values may depend on the
         # batch in the last bit: vectorised and scalar transcendental functions round
         # differently); a level is skipped once no candidate can beat ``bound``.
-        undecided = np.ones(n, dtype=bool)  # equal to the bound so far
         alive = np.arange(n)
         screened: set[int] = set()
         if bound is not None:
@@ -307,6 +306,7 @@ class Hierarchy:
             if not len(alive):
                 draw()  # the tie-break draws, as if every candidate were ranked
                 return None
+        undecided = np.ones(len(alive), dtype=bool)  # of ``alive``: equal to the bound so far
         for i, c in enumerate(self.constraints):
             if c.expensive:
                 col = np.zeros(len(alive))  # optimistic: a lazy level's values are >= 0
@@ -320,17 +320,17 @@ class Hierarchy:
                 col = np.asarray(c.evaluate_rows(p, alive), dtype=np.float64).reshape(len(alive))
                 values[alive, i] = col
             if bound is not None:
-                und = undecided[alive]
-                greater = und & (col > bound[i])
-                undecided[alive] = und & (col == bound[i])
+                greater = undecided & (col > bound[i])
+                undecided &= col == bound[i]
                 if greater.any():
-                    alive = alive[~greater]
+                    rest = ~greater
+                    alive, undecided = alive[rest], undecided[rest]
                     if not len(alive):
                         draw()  # the tie-break draws, as if every candidate were ranked
                         return None
         tie = draw()
         # Still equal to the bound on every level: the tie-break decides (its last entry).
-        keep = alive if bound is None else alive[~undecided[alive] | (tie[alive] < bound[levels])]
+        keep = alive if bound is None else alive[~undecided | (tie[alive] < bound[levels])]
         if keep.size == 0:
             return None
         # The rest works on the kept candidates alone, in their order (ascending indices):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,6 +62,28 @@ def register(
     last.turns = last.changes = None
     last.varying, last.views = {}, {}
     last.address = int(postures.__array_interface__["data"][0])
+
+
+def take_into(table: NDArray[Any], at: NDArray[np.int64], out: NDArray[Any]) -> None:
+    """``out[:] = table[at]``, for indices ``at`` that lie within ``table`` (a batch's
+    entries of its table).  NumPy's ``take`` into ``out`` in its default mode fills a copy
+    of ``out`` and copies it back (an error then leaves ``out`` as it was); clipping, which
+    changes no index within ``table``, fills ``out`` itself."""
+    np.take(table, at, out=out, mode="clip")
+
+
+def parts(postures: NDArray[np.float64], sizes: Sequence[int]) -> list[NDArray[np.float64]]:
+    """``postures`` cut into consecutive row slices of ``sizes`` rows each (views); where
+    ``postures`` is the registered batch, each slice's rows are known from the start."""
+    out, begin = [], 0
+    known = _LAST.views if postures is _LAST.postures else None
+    for m in sizes:
+        view = postures[begin : begin + m]
+        if known is not None:
+            known[id(view)] = (view, slice(begin, begin + m))
+        out.append(view)
+        begin += m
+    return out
 
 
 def _rows(postures: NDArray[np.float64]) -> slice | None:
@@ -146,7 +169,7 @@ def turns(
             out[k] = table[j, at]
         else:
             at = at[span] if rows is None else at[span][rows]
-            np.take(table[j], at, out=out[k])
+            take_into(table[j], at, out[k])
     return out
 
 
@@ -185,5 +208,5 @@ def per_angle(
             out[c] = table[at, c]
         else:
             at = at[span] if rows is None else at[span][rows]
-            np.take(table[:, c], at, out=out[c])
+            take_into(table[:, c], at, out[c])
     return out

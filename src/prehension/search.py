@@ -249,7 +249,7 @@ def draw_shells(
         if isinstance(at, int):
             columns[j] = angles[j, at]
         else:
-            np.take(angles[j], at, out=columns[j])
+            lattice.take_into(angles[j], at, columns[j])
     postures = np.ascontiguousarray(columns.T)
     # The table and the columns beside the batch (:mod:`prehension.lattice`).
     lattice.register(postures, columns, angles, index)
@@ -350,7 +350,7 @@ def diffuse(
     )
     evaluated += len(joined)
     ends = np.cumsum(sizes)
-    parts = [joined[e - m : e] for m, e in zip(sizes, ends.tolist())]
+    parts = lattice.parts(joined, sizes)
     decided, choice = False, None
     if len(joined) and hierarchy.joinable(parts, joined):
         if not any(c.stateful for c in hierarchy.constraints):
