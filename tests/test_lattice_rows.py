@@ -92,3 +92,29 @@ def test_the_pads_of_a_few_drawn_rows_are_those_of_the_whole_batch(arm) -> None:
             assert _bits(ri) == _bits(index[rows]) and _bits(rt) == _bits(thumb[rows])
             asked[rows] = True
         assert asked.any()
+
+
+def test_gathers_into_a_given_array_are_numpys_gathers() -> None:
+    rng = np.random.default_rng(9)
+    for width in (1, 3, 31):
+        table = rng.normal(size=(width, 4)) + 1j * rng.normal(size=(width, 4))
+        at = rng.integers(0, width, size=257)
+        for column in (table[:, 2], table[:, 2].real.copy(), table[:, 0].real):
+            out = np.empty((2, len(at)), dtype=column.dtype)
+            out[0] = -1.0
+            lattice.take_into(column, at, out[1])
+            assert _bits(out[1]) == _bits(column[at]) and np.all(out[0] == -1.0)
+
+
+def test_a_batch_cut_into_its_shells_is_its_row_slices(arm) -> None:
+    rng = np.random.default_rng(10)
+    for joined, sizes in _batches(arm, rng, 24):
+        parts = lattice.parts(joined, sizes)
+        ends = np.cumsum(sizes).tolist()
+        assert [len(b) for b in parts] == list(sizes)
+        for part, m, e in zip(parts, sizes, ends):
+            assert part.base is joined and _bits(part) == _bits(joined[e - m : e])
+            want = (part != part[0]).any(axis=0) if len(part) else np.zeros(9, bool)
+            assert np.array_equal(varying_joints(part), want)
+        other = joined.copy()  # not the registered batch: plain slices
+        assert not any(lattice.holds(b) for b in lattice.parts(other, sizes) if len(b))
