@@ -22,6 +22,9 @@ from prehension.movement import compound_weights, main_fraction, via_offset
 #: Most via answers a movement check keeps (:meth:`MovementClear.violation`).
 _KNOWN_VIAS = 100_000
 
+#: Moments per block of the blockwise range bound (:meth:`MovementClear._batch_ranges`).
+_RANGE_BLOCK = 5
+
 
 def _coarse_to_fine(n: int) -> np.ndarray:
     """Indices 0..n-1 ordered coarse to fine (halving strides), ending with the rest."""
@@ -101,6 +104,14 @@ class MovementClear(Requirement):
         self._main_high = self._main_part.max(axis=0)
         self._main_low = self._main_part.min(axis=0)
         self._bump_high = float(self.via.max())
+        # The same bound block by block (:data:`_RANGE_BLOCK` moments each): each block's
+        # extremes of the main part and its largest via weight, (blocks, 9) and (blocks, 1).
+        # (Every via weight sin^3 is >= 0, which the bounds assume.)
+        edges = list(range(0, moments, _RANGE_BLOCK)) + [moments]
+        parts = list(zip(edges[:-1], edges[1:]))
+        self._block_high = np.array([self._main_part[a:b].max(axis=0) for a, b in parts])
+        self._block_low = np.array([self._main_part[a:b].min(axis=0) for a, b in parts])
+        self._block_bump = np.array([[self.via[a:b].max()] for a, b in parts])
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
@@ -274,6 +285,15 @@ class MovementClear(Requirement):
             <= 1e-9 - 1e-12
         )
         unsure = np.flatnonzero(~inside)
+        if len(unsure):
+            # The same bound block by block (tighter: the main part's extremes and the via
+            # weight's peak fall at different moments) for those the first leaves unsure.
+            part = offset[unsure][:, None, :]
+            high = (self._block_high + np.maximum(part, 0.0) * self._block_bump).max(axis=1)
+            low = (self._block_low + np.minimum(part, 0.0) * self._block_bump).min(axis=1)
+            sure = np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
+            inside[unsure[sure <= 1e-9 - 1e-12]] = True
+            unsure = unsure[sure > 1e-9 - 1e-12]
         rows = np.full(len(vias), -1, dtype=np.int64)
         rows[unsure] = np.arange(len(unsure))
         beyond = np.empty((len(unsure), vias.shape[1]))
