@@ -139,9 +139,15 @@ class CollisionChecker:
         # (Views of the scratch data's arrays, made once.)
         self._qpos, self._xpos = self.data.qpos, self.data.xpos
         self._hand_qpos = self.hand_data.qpos
-        # The bytes of the posture whose kinematics the scratch data holds (b"": unknown).
+        # The bytes of the posture whose kinematics the scratch data holds (b"": unknown),
+        # and of the one whose contacts it holds (mj_kinematics alone leaves them).
         self._held = b""
+        self._contacts = b""
         self._site_xpos = self.data.site_xpos
+        # The chain's points as slices of MuJoCo's arrays where they are runs of ids (their
+        # order does not matter: displacement takes the largest over them).
+        self._body_run = _run(prep.arm_bodies)
+        self._site_run = _run(prep.arm_sites)
 
     def set_posture(self, posture: NDArray[np.float64]) -> None:
         """Put the arm at ``posture`` (the object stays at its place on the table)."""
@@ -155,6 +161,7 @@ class CollisionChecker:
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_collision(self.model, d)
         self.calls += 1
+        self._contacts = b""
         return d
 
     def min_distance(self, posture: NDArray[np.float64], with_object: bool = True) -> float:
@@ -212,7 +219,7 @@ class CollisionChecker:
         _kinematics(m, d)
         _collision(m, d)
         self.calls += 1
-        self._held = key
+        self._held = self._contacts = key
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
         # kinematics here.)
         value = min(d.contact.dist.tolist()) if d.ncon else self.margin
@@ -233,9 +240,17 @@ class CollisionChecker:
         (``eps`` times the joint's distal reach, twice over), and so is the margin beyond
         which MuJoCo reports no pair; the smallest distance then belongs to a pair that
         does not move, whose distance MuJoCo computes from the same numbers again.
+
+        The contacts at ``posture`` are MuJoCo's from the last query where that was the last
+        posture asked about (the movement check's failing moment, as a rule), else asked for.
         """
         q = np.asarray(posture, dtype=np.float64)
-        d = self._collide(q)
+        key = q.tobytes()
+        if key == self._contacts:
+            d = self.data  # (its contacts are those at ``posture``)
+        else:
+            d = self._collide(q)
+            self._held = self._contacts = key
         # How far past the smallest distance each joint's turn may reach (9,).
         reach = self._turn_reach.get(eps)
         if reach is None:
@@ -252,7 +267,7 @@ class CollisionChecker:
         else:
             dist = self.margin
             asked = list(range(len(q)))
-        self._memo.setdefault(q.tobytes(), dist)
+        self._memo.setdefault(key, dist)
         grad = np.zeros(len(q))
         for j in asked:
             dq = q.copy()
@@ -295,7 +310,7 @@ class CollisionChecker:
                 _kinematics(self.model, self.data)
                 self._held = key
             points = np.concatenate(
-                (self._xpos[self._arm_bodies], self._site_xpos[self._arm_sites])
+                (self._xpos[self._body_run], self._site_xpos[self._site_run])
             )
             if len(self._points) >= _MEMO_SIZE:
                 self._points.clear()
@@ -364,6 +379,15 @@ class CollisionChecker:
             if self.clearance(postures[i]) < clearance[i]:
                 return False, int(i)
         return True, -1
+
+
+def _run(ids: NDArray[np.int64]) -> slice | NDArray[np.int64]:
+    """``ids`` as a slice where they are the ids from one to another in some order (the
+    same rows of an array, read without a copy by index), else ``ids`` themselves."""
+    low, high = int(ids.min()), int(ids.max())
+    if high - low + 1 == len(ids) == len(set(ids.tolist())):
+        return slice(low, high + 1)
+    return ids
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ Distances ask MuJoCo (:mod:`prehension.collision`); the moments follow the profi
 from __future__ import annotations
 
 from collections.abc import Hashable
+from itertools import accumulate
 
 import numpy as np
 from numpy.typing import NDArray
@@ -166,8 +167,9 @@ class MovementClear(Requirement):
             return last[1]
         move = self.checker.displacement(prev, q, ka, kb)
         # (The largest magnitude of the running sums as their largest or their negated
-        # smallest: the same number as NumPy's reduction, for less.)
-        sums = np.cumsum(q - prev).tolist()
+        # smallest: the same number as NumPy's reduction, for less; the sums added one by
+        # one in Python floats, as NumPy's cumulative sum adds them.)
+        sums = list(accumulate((q - prev).tolist()))
         turn = max(max(sums), -min(sums))
         value = move + 0.04 * turn
         self._last_motion = (key, value)
