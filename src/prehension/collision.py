@@ -293,8 +293,10 @@ class CollisionChecker:
         last = self._last_displacement
         if key == last[0]:
             return last[1]
-        pa, pb = self._chain_points(a, ka), self._chain_points(b, kb)
-        diff = pb - pa
+        # (``b`` first: as a rule the posture last asked about, whose kinematics the scratch
+        # data still holds.)
+        pb = self._chain_points(b, kb)
+        diff = pb - self._chain_points(a, ka)
         diff *= diff
         value = math.sqrt(max(diff.sum(axis=1).tolist()))
         self._last_displacement = (key, value)
