@@ -117,6 +117,8 @@ class MovementClear(Requirement):
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
         self.moments_checked = 0
+        # compound_weights by normalised time, for :meth:`at`.
+        self._compound: dict[float, tuple[float, float]] = {}
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
         # The last batch of candidates asked about, a copy, and its range bounds.
@@ -182,7 +184,12 @@ class MovementClear(Requirement):
 
     def at(self, via: NDArray[np.float64], u: float) -> NDArray[np.float64]:
         """Posture of the compound movement through ``via`` at normalised time ``u``."""
-        m, b = compound_weights(u)
+        # (The weights of the few times the interval halvings ask about, kept: the same
+        # numbers as computing them again.)
+        weights = self._compound.get(u)
+        if weights is None:
+            weights = self._compound[u] = compound_weights(u)
+        m, b = weights
         return np.asarray(self.start + self.span * m + (via - self.start) * b)
 
     def interval_shortfall(
@@ -288,14 +295,10 @@ class MovementClear(Requirement):
         )
         unsure = np.flatnonzero(~inside)
         if len(unsure):
-            # The same bound block by block (tighter: the main part's extremes and the via
-            # weight's peak fall at different moments) for those the first leaves unsure.
-            part = offset[unsure][:, None, :]
-            high = (self._block_high + np.maximum(part, 0.0) * self._block_bump).max(axis=1)
-            low = (self._block_low + np.minimum(part, 0.0) * self._block_bump).min(axis=1)
-            sure = np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
-            inside[unsure[sure <= 1e-9 - 1e-12]] = True
-            unsure = unsure[sure > 1e-9 - 1e-12]
+            # The same bound block by block for those the first leaves unsure.
+            sure = self._blockwise_inside(offset[unsure])
+            inside[unsure[sure]] = True
+            unsure = unsure[~sure]
         rows = np.full(len(vias), -1, dtype=np.int64)
         rows[unsure] = np.arange(len(unsure))
         beyond = np.empty((len(unsure), vias.shape[1]))
@@ -306,6 +309,25 @@ class MovementClear(Requirement):
                 path - self.upper, self.lower - path
             ).max(axis=1)
         return inside, rows, beyond
+
+    def _blockwise_inside(self, offset: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether the movements with via offsets ``offset`` (vias less the start, (n, 9))
+        stay within the joint ranges for certain, by the range bound taken block by block
+        (:data:`_RANGE_BLOCK` moments), (n,).
+
+        Tighter than the bound over all moments at once (the main part's extremes and the
+        via weight's peak fall at different moments), and as safe: within a block each
+        moment's angle, main part plus offset times weight, rounds to no more than the
+        block's largest main part plus the offset's positive part times the block's largest
+        weight (every weight is >= 0, and rounding is monotonic), nor less than the
+        counterpart below; so a movement it keeps clear of the limits by more than rounding
+        has every moment within them, as the moments themselves would show.
+        """
+        part = offset[:, None, :]
+        high = (self._block_high + np.maximum(part, 0.0) * self._block_bump).max(axis=1)
+        low = (self._block_low + np.minimum(part, 0.0) * self._block_bump).min(axis=1)
+        worst = np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
+        return np.asarray(worst <= 1e-9 - 1e-12)
 
     def _outside(self, via: NDArray[np.float64]) -> float:
         """0 when every moment of the movement through ``via`` lies within the joint ranges,
@@ -318,6 +340,7 @@ class MovementClear(Requirement):
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
         if (
             float(np.maximum(high - self.upper, self.lower - low).max()) > 1e-9 - 1e-12
+            and not self._blockwise_inside(offset[None, :])[0]
             and (path := self.postures(via)) is not None
             and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
             > 1e-9
