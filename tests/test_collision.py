@@ -310,6 +310,46 @@ def test_the_clearance_gradient_skips_only_turns_that_cannot_change_it(fig11) ->
     assert skipped > len(postures)
 
 
+def test_the_gradient_reads_the_contacts_left_at_its_posture(fig11) -> None:
+    """A gradient asked at the posture of the last collision query reads the contacts the
+    scratch data still holds (one MuJoCo query fewer) and gives the same numbers, bit for
+    bit, as a checker that asks MuJoCo again; after queries or kinematics at other postures
+    (clearance, the grip distance, a displacement, a posture set directly) it asks again."""
+    scene, plan = fig11
+    used, fresh = CollisionChecker(scene), CollisionChecker(scene)
+    postures = _near_postures(plan, 60)
+    reused = 0
+    for t, q in enumerate(postures):
+        other = postures[(t * 7 + 3) % len(postures)]
+        kind = t % 5
+        if kind == 0:
+            used.clearance(q)
+        elif kind == 1:
+            used.clearance(q)
+            used.displacement(other, q)  # (kinematics at ``other``; the contacts stay q's)
+        elif kind == 2:
+            used.clearance(q)
+            used.clearance(other)
+        elif kind == 3:
+            used.clearance(q)
+            used.min_distance(other)
+        else:
+            used.clearance(q)
+            used.set_posture(other)
+        calls = used.calls
+        dist, grad = used.clearance_gradient(q, 1e-4)
+        asked = used.calls - calls
+        fresh._memo.clear()
+        fresh._contacts = b""
+        want_calls = fresh.calls
+        want_dist, want_grad = fresh.clearance_gradient(q, 1e-4)
+        assert dist == want_dist and grad.tobytes() == want_grad.tobytes()
+        fewer = (fresh.calls - want_calls) - asked
+        assert fewer == (1 if kind in (0, 1, 4) else 0)
+        reused += fewer
+    assert reused > 20
+
+
 def test_pairs_are_reported_exactly_within_the_margin(fig11) -> None:
     """MuJoCo reports a pair within the sum (MuJoCo 4) or the larger (MuJoCo 3) of its two
     geoms' margins; the checker's model reports it exactly when closer than its margin, so

@@ -182,3 +182,79 @@ def test_a_repelled_via_is_that_of_a_fresh_check(fig11) -> None:
         got = repelled_via(used, arm.lower, arm.upper, iterations=10, via=start)
         want = repelled_via(fresh, arm.lower, arm.upper, iterations=10, via=start)
         assert got.tobytes() == want.tobytes()
+
+
+def _ranges_written_out(clear: MovementClear, via: np.ndarray) -> float:
+    """The joint-range part of the movement rule over every moment of :meth:`postures`, with
+    no bound: 0 when all lie within the ranges (to 1e-9 rad), else 1 mm plus how far past a
+    limit the body would be carried [m]."""
+    path = clear.postures(via)
+    outside = np.maximum(path - clear.upper, clear.lower - path).max(axis=0)
+    return clear._carried(outside) if outside.max() > 1e-9 else 0.0
+
+
+def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
+    """Vias about a start and a goal near the joint limits (where the bound over all moments
+    at once is unsure): the range verdict of a single via and of a batch (blockwise bound,
+    then the moments of the vias it leaves unsure) equals the rule over every moment, bit for
+    bit; the blockwise bound settles some vias that the bound over all moments leaves unsure
+    (the new path is taken) and never one that a moment shows outside."""
+    scene, plan = fig11
+    arm = scene.arm
+    rng = np.random.default_rng(13)
+    # The start and goal a little inside some limits (as the plan's thumb and index are).
+    start, goal = scene.start.copy(), plan.goal.copy()
+    for j in (3, 5, 7):
+        goal[j] = arm.upper[j] - 0.05
+        start[j] = arm.lower[j] + 0.04
+    settled = outside = 0
+    for moments in (100, 37, 3):
+        clear = MovementClear(CollisionChecker(scene), arm, start, goal, moments)
+        vias = np.clip(
+            np.vstack(
+                [
+                    start + rng.normal(0.0, 0.05, (150, 9)),
+                    goal + rng.normal(0.0, 0.1, (150, 9)),
+                    rng.uniform(arm.lower, arm.upper, (50, 9)),
+                ]
+            ),
+            arm.lower,
+            arm.upper,
+        )
+        offset = vias - clear.start
+        loose = np.maximum(
+            (clear._main_high + np.maximum(offset, 0.0) * clear._bump_high - clear.upper).max(1),
+            (clear.lower - (clear._main_low + np.minimum(offset, 0.0) * clear._bump_high)).max(1),
+        )
+        blockwise = clear._blockwise_inside(offset)
+        inside, rows, beyond = clear._batch_ranges(vias)
+        for v, via in enumerate(vias):
+            want = _ranges_written_out(clear, via)
+            assert np.float64(clear._outside(via)).tobytes() == np.float64(want).tobytes()
+            if inside[v]:
+                got = 0.0
+            else:
+                far = beyond[rows[v]]
+                got = clear._carried(far) if far.max() > 1e-9 else 0.0
+            assert np.float64(got).tobytes() == np.float64(want).tobytes()
+            assert not (blockwise[v] and want)  # (the bound never settles one outside)
+            settled += bool(blockwise[v] and loose[v] > 1e-9 - 1e-12)
+            outside += want > 0.0
+    assert settled > 50 and outside > 50
+
+
+def test_a_posture_at_a_time_is_the_same_asked_again(fig11) -> None:
+    """:meth:`MovementClear.at` (whose compound weights are kept by time) gives, the first
+    time and every time after, the posture computed from the weights of that time, bit for
+    bit."""
+    scene, plan = fig11
+    clear = MovementClear(CollisionChecker(scene), scene.arm, scene.start, plan.goal, 100)
+    rng = np.random.default_rng(17)
+    times = [*(np.arange(1, 801) / 800).tolist(), *rng.random(50).tolist()]
+    vias = np.clip(plan.via + rng.normal(0.0, 0.2, (3, 9)), scene.arm.lower, scene.arm.upper)
+    for _ in range(2):
+        for via in vias:
+            for u in times:
+                m, b = compound_weights(u)
+                want = clear.start + clear.span * m + (via - clear.start) * b
+                assert clear.at(via, u).tobytes() == want.tobytes()

@@ -311,9 +311,7 @@ class CollisionChecker:
                 self._qpos[self.qpos_adr] = posture
                 _kinematics(self.model, self.data)
                 self._held = key
-            points = np.concatenate(
-                (self._xpos[self._body_run], self._site_xpos[self._site_run])
-            )
+            points = np.concatenate((self._xpos[self._body_run], self._site_xpos[self._site_run]))
             if len(self._points) >= _MEMO_SIZE:
                 self._points.clear()
             self._points[key] = points
