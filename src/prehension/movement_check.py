@@ -9,6 +9,7 @@ Distances ask MuJoCo (:mod:`prehension.collision`); the moments follow the profi
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Hashable
 from itertools import accumulate
 
@@ -29,6 +30,12 @@ _RANGE_BLOCK = 5
 
 def _coarse_to_fine(n: int) -> np.ndarray:
     """Indices 0..n-1 ordered coarse to fine (halving strides), ending with the rest."""
+    return np.array(_coarse_to_fine_order(n), dtype=np.int64)
+
+
+@functools.cache
+def _coarse_to_fine_order(n: int) -> tuple[int, ...]:
+    """:func:`_coarse_to_fine`'s order, made once per number of moments."""
     seen: list[int] = []
     mark = np.zeros(n, dtype=bool)
     stride = 1 << max(0, (n - 1).bit_length())
@@ -38,7 +45,7 @@ def _coarse_to_fine(n: int) -> np.ndarray:
                 mark[i] = True
                 seen.append(i)
         stride //= 2
-    return np.array(seen, dtype=np.int64)
+    return tuple(seen)
 
 
 class MovementClear(Requirement):
@@ -108,11 +115,12 @@ class MovementClear(Requirement):
         # The same bound block by block (:data:`_RANGE_BLOCK` moments each): each block's
         # extremes of the main part and its largest via weight, (blocks, 9) and (blocks, 1).
         # (Every via weight sin^3 is >= 0, which the bounds assume.)
-        edges = list(range(0, moments, _RANGE_BLOCK)) + [moments]
-        parts = list(zip(edges[:-1], edges[1:]))
-        self._block_high = np.array([self._main_part[a:b].max(axis=0) for a, b in parts])
-        self._block_low = np.array([self._main_part[a:b].min(axis=0) for a, b in parts])
-        self._block_bump = np.array([[self.via[a:b].max()] for a, b in parts])
+        # (The moments padded to whole blocks with copies of the last: the same extremes.)
+        blocks = -(-moments // _RANGE_BLOCK)
+        pad = np.r_[np.arange(moments), np.full(blocks * _RANGE_BLOCK - moments, moments - 1)]
+        main = self._main_part[pad].reshape(blocks, _RANGE_BLOCK, -1)
+        self._block_high, self._block_low = main.max(axis=1), main.min(axis=1)
+        self._block_bump = self.via[pad].reshape(blocks, _RANGE_BLOCK).max(axis=1)[:, None]
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
