@@ -113,14 +113,16 @@ class MovementClear(Requirement):
         self._main_low = self._main_part.min(axis=0)
         self._bump_high = float(self.via.max())
         # The same bound block by block (:data:`_RANGE_BLOCK` moments each): each block's
-        # extremes of the main part and its largest via weight, (blocks, 9) and (blocks, 1).
+        # extremes of the main part and its largest via weight.
         # (Every via weight sin^3 is >= 0, which the bounds assume.)
         # (The moments padded to whole blocks with copies of the last: the same extremes.)
         blocks = -(-moments // _RANGE_BLOCK)
         pad = np.r_[np.arange(moments), np.full(blocks * _RANGE_BLOCK - moments, moments - 1)]
         main = self._main_part[pad].reshape(blocks, _RANGE_BLOCK, -1)
-        self._block_high, self._block_low = main.max(axis=1), main.min(axis=1)
-        self._block_bump = self.via[pad].reshape(blocks, _RANGE_BLOCK).max(axis=1)[:, None]
+        # (By joint: (9, blocks) each; the weights (blocks,).)
+        self._block_high = np.ascontiguousarray(main.max(axis=1).T)
+        self._block_low = np.ascontiguousarray(main.min(axis=1).T)
+        self._block_bump = self.via[pad].reshape(blocks, _RANGE_BLOCK).max(axis=1)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
@@ -329,13 +331,23 @@ class MovementClear(Requirement):
         block's largest main part plus the offset's positive part times the block's largest
         weight (every weight is >= 0, and rounding is monotonic), nor less than the
         counterpart below; so a movement it keeps clear of the limits by more than rounding
-        has every moment within them, as the moments themselves would show.
+        has every moment within them, as the moments themselves would show.  Each block's
+        bound is no looser than the one over all moments, so only the joints that one leaves
+        unsure are taken block by block.
         """
-        part = offset[:, None, :]
-        high = (self._block_high + np.maximum(part, 0.0) * self._block_bump).max(axis=1)
-        low = (self._block_low + np.minimum(part, 0.0) * self._block_bump).min(axis=1)
-        worst = np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
-        return np.asarray(worst <= 1e-9 - 1e-12)
+        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
+        loose = np.maximum(
+            self._main_high + pos * self._bump_high - self.upper,
+            self.lower - (self._main_low + neg * self._bump_high),
+        )
+        rows, joints = np.nonzero(loose > 1e-9 - 1e-12)
+        bump = self._block_bump
+        high = (self._block_high[joints] + pos[rows, joints][:, None] * bump).max(axis=1)
+        low = (self._block_low[joints] + neg[rows, joints][:, None] * bump).min(axis=1)
+        unsure = np.maximum(high - self.upper[joints], self.lower[joints] - low) > 1e-9 - 1e-12
+        inside = np.ones(len(offset), dtype=bool)
+        inside[rows[unsure]] = False
+        return inside
 
     def _outside(self, via: NDArray[np.float64]) -> float:
         """0 when every moment of the movement through ``via`` lies within the joint ranges,
