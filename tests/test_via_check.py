@@ -207,7 +207,7 @@ def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
     for j in (3, 5, 7):
         goal[j] = arm.upper[j] - 0.05
         start[j] = arm.lower[j] + 0.04
-    settled = outside = 0
+    settled = outside = computed = 0
     for moments in (100, 37, 3):
         clear = MovementClear(CollisionChecker(scene), arm, start, goal, moments)
         vias = np.clip(
@@ -228,6 +228,13 @@ def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
         )
         blockwise = clear._blockwise_inside(offset)
         inside, rows, beyond = clear._batch_ranges(vias)
+        # How far each joint passes its limits: exact wherever it may pass, else <= 0.
+        every = np.stack([clear.postures(via) for via in vias])
+        full = np.maximum(every - clear.upper, clear.lower - every).max(axis=1)
+        some = clear._beyond(offset)
+        assert np.array_equal(np.maximum(some, 0.0), np.maximum(full, 0.0))
+        assert np.array_equal(some[some > 0.0], full[some > 0.0]) and (full[some <= 0.0] <= 0).all()
+        computed += int((some > 0.0).sum())
         for v, via in enumerate(vias):
             want = _ranges_written_out(clear, via)
             assert np.float64(clear._outside(via)).tobytes() == np.float64(want).tobytes()
@@ -240,7 +247,7 @@ def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
             assert not (blockwise[v] and want)  # (the bound never settles one outside)
             settled += bool(blockwise[v] and loose[v] > 1e-9 - 1e-12)
             outside += want > 0.0
-    assert settled > 50 and outside > 50
+    assert settled > 50 and outside > 50 and computed > 50
 
 
 def test_a_posture_at_a_time_is_the_same_asked_again(fig11) -> None:

@@ -107,6 +107,7 @@ class MovementClear(Requirement):
         # (Each moment's row of the main part, its via weight and its time, for a moment
         # computed alone: :meth:`_moment_shortfall`.)
         self._main_rows = list(self._main_part)
+        self._main_columns = np.ascontiguousarray(self._main_part.T)  # (9, g)
         self._weights = self.via.tolist()
         self._times = self.u.tolist()
         self._main_high = self._main_part.max(axis=0)
@@ -295,7 +296,7 @@ class MovementClear(Requirement):
         """:meth:`_outside`'s work for every via of ``vias`` (n, 9) at once, row by row the
         same numbers: whether the bound keeps the movement within the ranges for certain
         (n,); for the rest, their row in the third array (else -1), (n,); and how far each
-        joint's moments pass its limits at most [rad], (rows, 9)."""
+        joint's moments pass its limits at most [rad], (rows, 9) (:meth:`_beyond`)."""
         offset = vias - self.start
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
@@ -311,14 +312,34 @@ class MovementClear(Requirement):
             unsure = unsure[~sure]
         rows = np.full(len(vias), -1, dtype=np.int64)
         rows[unsure] = np.arange(len(unsure))
-        beyond = np.empty((len(unsure), vias.shape[1]))
-        for begin in range(0, len(unsure), 128):  # (the moments of 128 vias at a time)
-            part = offset[unsure[begin : begin + 128]]
-            path = self._main_part[None, :, :] + part[:, None, :] * self.via[None, :, None]
-            beyond[begin : begin + len(part)] = np.maximum(
-                path - self.upper, self.lower - path
-            ).max(axis=1)
-        return inside, rows, beyond
+        return inside, rows, self._beyond(offset[unsure])
+
+    def _beyond(self, offset: NDArray[np.float64]) -> NDArray[np.float64]:
+        """How far each joint's moments pass its limits at most [rad] for the movements with
+        via offsets ``offset`` (vias less the start, (n, 9)), (n, 9): exactly (the largest
+        over the moments of :meth:`postures`, bit for bit) for each joint that the bound
+        over all moments lets pass a limit, and that bound (<= 0) for the rest.
+
+        Only how far past a limit counts (:meth:`_carried` takes the positive part; an
+        answer is 0 unless some joint passes by more than 1e-9 rad), so a joint held within
+        its range by the bound adds nothing either way; the moments are computed only for
+        the others.  Each joint's largest excursion above its upper limit is its largest
+        angle less the limit (rounding is monotonic), and so below.
+        """
+        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
+        beyond = np.maximum(
+            self._main_high + pos * self._bump_high - self.upper,
+            self.lower - (self._main_low + neg * self._bump_high),
+        )
+        rows, joints = np.nonzero(beyond > 0.0)
+        main = self._main_columns
+        for begin in range(0, len(rows), 1024):  # (the moments of 1024 joints at a time)
+            r, j = rows[begin : begin + 1024], joints[begin : begin + 1024]
+            angles = main[j] + offset[r, j][:, None] * self.via
+            beyond[r, j] = np.maximum(
+                angles.max(axis=1) - self.upper[j], self.lower[j] - angles.min(axis=1)
+            )
+        return beyond
 
     def _blockwise_inside(self, offset: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Whether the movements with via offsets ``offset`` (vias less the start, (n, 9))
@@ -355,15 +376,14 @@ class MovementClear(Requirement):
         offset = via - self.start
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
-        # by more than rounding; only otherwise is every moment examined.
+        # by more than rounding, over all moments or block by block; only otherwise are the
+        # moments examined, of the joints that may pass a limit (:meth:`_beyond`).
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
         if (
             float(np.maximum(high - self.upper, self.lower - low).max()) > 1e-9 - 1e-12
             and not self._blockwise_inside(offset[None, :])[0]
-            and (path := self.postures(via)) is not None
-            and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
-            > 1e-9
+            and (outside := self._beyond(offset[None, :])[0]).max() > 1e-9
         ):
             return self._carried(outside)
         return 0.0
