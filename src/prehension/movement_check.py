@@ -9,7 +9,9 @@ Distances ask MuJoCo (:mod:`prehension.collision`); the moments follow the profi
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Hashable
+from itertools import accumulate
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,9 +24,18 @@ from prehension.movement import compound_weights, main_fraction, via_offset
 #: Most via answers a movement check keeps (:meth:`MovementClear.violation`).
 _KNOWN_VIAS = 100_000
 
+#: Moments per block of the blockwise range bound (:meth:`MovementClear._batch_ranges`).
+_RANGE_BLOCK = 5
+
 
 def _coarse_to_fine(n: int) -> np.ndarray:
     """Indices 0..n-1 ordered coarse to fine (halving strides), ending with the rest."""
+    return np.array(_coarse_to_fine_order(n), dtype=np.int64)
+
+
+@functools.cache
+def _coarse_to_fine_order(n: int) -> tuple[int, ...]:
+    """:func:`_coarse_to_fine`'s order, made once per number of moments."""
     seen: list[int] = []
     mark = np.zeros(n, dtype=bool)
     stride = 1 << max(0, (n - 1).bit_length())
@@ -34,7 +45,7 @@ def _coarse_to_fine(n: int) -> np.ndarray:
                 mark[i] = True
                 seen.append(i)
         stride //= 2
-    return np.array(seen, dtype=np.int64)
+    return tuple(seen)
 
 
 class MovementClear(Requirement):
@@ -96,15 +107,29 @@ class MovementClear(Requirement):
         # (Each moment's row of the main part, its via weight and its time, for a moment
         # computed alone: :meth:`_moment_shortfall`.)
         self._main_rows = list(self._main_part)
+        self._main_columns = np.ascontiguousarray(self._main_part.T)  # (9, g)
         self._weights = self.via.tolist()
         self._times = self.u.tolist()
         self._main_high = self._main_part.max(axis=0)
         self._main_low = self._main_part.min(axis=0)
         self._bump_high = float(self.via.max())
+        # The same bound block by block (:data:`_RANGE_BLOCK` moments each): each block's
+        # extremes of the main part and its largest via weight.
+        # (Every via weight sin^3 is >= 0, which the bounds assume.)
+        # (The moments padded to whole blocks with copies of the last: the same extremes.)
+        blocks = -(-moments // _RANGE_BLOCK)
+        pad = np.r_[np.arange(moments), np.full(blocks * _RANGE_BLOCK - moments, moments - 1)]
+        main = self._main_part[pad].reshape(blocks, _RANGE_BLOCK, -1)
+        # (By joint: (9, blocks) each; the weights (blocks,).)
+        self._block_high = np.ascontiguousarray(main.max(axis=1).T)
+        self._block_low = np.ascontiguousarray(main.min(axis=1).T)
+        self._block_bump = self.via[pad].reshape(blocks, _RANGE_BLOCK).max(axis=1)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
         self.moments_checked = 0
+        # compound_weights by normalised time, for :meth:`at`.
+        self._compound: dict[float, tuple[float, float]] = {}
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
         # The last batch of candidates asked about, a copy, and its range bounds.
@@ -155,8 +180,9 @@ class MovementClear(Requirement):
             return last[1]
         move = self.checker.displacement(prev, q, ka, kb)
         # (The largest magnitude of the running sums as their largest or their negated
-        # smallest: the same number as NumPy's reduction, for less.)
-        sums = np.cumsum(q - prev).tolist()
+        # smallest: the same number as NumPy's reduction, for less; the sums added one by
+        # one in Python floats, as NumPy's cumulative sum adds them.)
+        sums = list(accumulate((q - prev).tolist()))
         turn = max(max(sums), -min(sums))
         value = move + 0.04 * turn
         self._last_motion = (key, value)
@@ -169,7 +195,12 @@ class MovementClear(Requirement):
 
     def at(self, via: NDArray[np.float64], u: float) -> NDArray[np.float64]:
         """Posture of the compound movement through ``via`` at normalised time ``u``."""
-        m, b = compound_weights(u)
+        # (The weights of the few times the interval halvings ask about, kept: the same
+        # numbers as computing them again.)
+        weights = self._compound.get(u)
+        if weights is None:
+            weights = self._compound[u] = compound_weights(u)
+        m, b = weights
         return np.asarray(self.start + self.span * m + (via - self.start) * b)
 
     def interval_shortfall(
@@ -265,7 +296,7 @@ class MovementClear(Requirement):
         """:meth:`_outside`'s work for every via of ``vias`` (n, 9) at once, row by row the
         same numbers: whether the bound keeps the movement within the ranges for certain
         (n,); for the rest, their row in the third array (else -1), (n,); and how far each
-        joint's moments pass its limits at most [rad], (rows, 9)."""
+        joint's moments pass its limits at most [rad], (rows, 9) (:meth:`_beyond`)."""
         offset = vias - self.start
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
@@ -274,16 +305,70 @@ class MovementClear(Requirement):
             <= 1e-9 - 1e-12
         )
         unsure = np.flatnonzero(~inside)
+        if len(unsure):
+            # The same bound block by block for those the first leaves unsure.
+            sure = self._blockwise_inside(offset[unsure])
+            inside[unsure[sure]] = True
+            unsure = unsure[~sure]
         rows = np.full(len(vias), -1, dtype=np.int64)
         rows[unsure] = np.arange(len(unsure))
-        beyond = np.empty((len(unsure), vias.shape[1]))
-        for begin in range(0, len(unsure), 128):  # (the moments of 128 vias at a time)
-            part = offset[unsure[begin : begin + 128]]
-            path = self._main_part[None, :, :] + part[:, None, :] * self.via[None, :, None]
-            beyond[begin : begin + len(part)] = np.maximum(
-                path - self.upper, self.lower - path
-            ).max(axis=1)
-        return inside, rows, beyond
+        return inside, rows, self._beyond(offset[unsure])
+
+    def _beyond(self, offset: NDArray[np.float64]) -> NDArray[np.float64]:
+        """How far each joint's moments pass its limits at most [rad] for the movements with
+        via offsets ``offset`` (vias less the start, (n, 9)), (n, 9): exactly (the largest
+        over the moments of :meth:`postures`, bit for bit) for each joint that the bound
+        over all moments lets pass a limit, and that bound (<= 0) for the rest.
+
+        Only how far past a limit counts (:meth:`_carried` takes the positive part; an
+        answer is 0 unless some joint passes by more than 1e-9 rad), so a joint held within
+        its range by the bound adds nothing either way; the moments are computed only for
+        the others.  Each joint's largest excursion above its upper limit is its largest
+        angle less the limit (rounding is monotonic), and so below.
+        """
+        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
+        beyond = np.maximum(
+            self._main_high + pos * self._bump_high - self.upper,
+            self.lower - (self._main_low + neg * self._bump_high),
+        )
+        rows, joints = np.nonzero(beyond > 0.0)
+        main = self._main_columns
+        for begin in range(0, len(rows), 1024):  # (the moments of 1024 joints at a time)
+            r, j = rows[begin : begin + 1024], joints[begin : begin + 1024]
+            angles = main[j] + offset[r, j][:, None] * self.via
+            beyond[r, j] = np.maximum(
+                angles.max(axis=1) - self.upper[j], self.lower[j] - angles.min(axis=1)
+            )
+        return beyond
+
+    def _blockwise_inside(self, offset: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether the movements with via offsets ``offset`` (vias less the start, (n, 9))
+        stay within the joint ranges for certain, by the range bound taken block by block
+        (:data:`_RANGE_BLOCK` moments), (n,).
+
+        Tighter than the bound over all moments at once (the main part's extremes and the
+        via weight's peak fall at different moments), and as safe: within a block each
+        moment's angle, main part plus offset times weight, rounds to no more than the
+        block's largest main part plus the offset's positive part times the block's largest
+        weight (every weight is >= 0, and rounding is monotonic), nor less than the
+        counterpart below; so a movement it keeps clear of the limits by more than rounding
+        has every moment within them, as the moments themselves would show.  Each block's
+        bound is no looser than the one over all moments, so only the joints that one leaves
+        unsure are taken block by block.
+        """
+        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
+        loose = np.maximum(
+            self._main_high + pos * self._bump_high - self.upper,
+            self.lower - (self._main_low + neg * self._bump_high),
+        )
+        rows, joints = np.nonzero(loose > 1e-9 - 1e-12)
+        bump = self._block_bump
+        high = (self._block_high[joints] + pos[rows, joints][:, None] * bump).max(axis=1)
+        low = (self._block_low[joints] + neg[rows, joints][:, None] * bump).min(axis=1)
+        unsure = np.maximum(high - self.upper[joints], self.lower[joints] - low) > 1e-9 - 1e-12
+        inside = np.ones(len(offset), dtype=bool)
+        inside[rows[unsure]] = False
+        return inside
 
     def _outside(self, via: NDArray[np.float64]) -> float:
         """0 when every moment of the movement through ``via`` lies within the joint ranges,
@@ -291,14 +376,14 @@ class MovementClear(Requirement):
         offset = via - self.start
         # Within the ranges for certain when each joint's extremes over the moments, bounded
         # from the main part's extremes and the largest via weight, keep clear of the limits
-        # by more than rounding; only otherwise is every moment examined.
+        # by more than rounding, over all moments or block by block; only otherwise are the
+        # moments examined, of the joints that may pass a limit (:meth:`_beyond`).
         high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
         low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
         if (
             float(np.maximum(high - self.upper, self.lower - low).max()) > 1e-9 - 1e-12
-            and (path := self.postures(via)) is not None
-            and (outside := np.maximum(path - self.upper, self.lower - path).max(axis=0)).max()
-            > 1e-9
+            and not self._blockwise_inside(offset[None, :])[0]
+            and (outside := self._beyond(offset[None, :])[0]).max() > 1e-9
         ):
             return self._carried(outside)
         return 0.0
