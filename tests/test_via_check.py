@@ -190,7 +190,7 @@ def _ranges_written_out(clear: MovementClear, via: np.ndarray) -> float:
     limit the body would be carried [m]."""
     path = clear.postures(via)
     outside = np.maximum(path - clear.upper, clear.lower - path).max(axis=0)
-    return clear._carried(outside) if outside.max() > 1e-9 else 0.0
+    return clear.ranges.carried(outside) if outside.max() > 1e-9 else 0.0
 
 
 def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
@@ -223,15 +223,22 @@ def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
         )
         offset = vias - clear.start
         loose = np.maximum(
-            (clear._main_high + np.maximum(offset, 0.0) * clear._bump_high - clear.upper).max(1),
-            (clear.lower - (clear._main_low + np.minimum(offset, 0.0) * clear._bump_high)).max(1),
+            (
+                clear.ranges.main_high
+                + np.maximum(offset, 0.0) * clear.ranges.bump_high
+                - clear.upper
+            ).max(1),
+            (
+                clear.lower
+                - (clear.ranges.main_low + np.minimum(offset, 0.0) * clear.ranges.bump_high)
+            ).max(1),
         )
-        blockwise = clear._blockwise_inside(offset)
+        blockwise = clear.ranges.blockwise_inside(offset)
         inside, rows, beyond = clear._batch_ranges(vias)
         # How far each joint passes its limits: exact wherever it may pass, else <= 0.
         every = np.stack([clear.postures(via) for via in vias])
         full = np.maximum(every - clear.upper, clear.lower - every).max(axis=1)
-        some = clear._beyond(offset)
+        some = clear.ranges.beyond(offset)
         assert np.array_equal(np.maximum(some, 0.0), np.maximum(full, 0.0))
         assert np.array_equal(some[some > 0.0], full[some > 0.0]) and (full[some <= 0.0] <= 0).all()
         computed += int((some > 0.0).sum())
@@ -242,7 +249,7 @@ def test_the_blockwise_range_bound_answers_as_every_moment_would(fig11) -> None:
                 got = 0.0
             else:
                 far = beyond[rows[v]]
-                got = clear._carried(far) if far.max() > 1e-9 else 0.0
+                got = clear.ranges.carried(far) if far.max() > 1e-9 else 0.0
             assert np.float64(got).tobytes() == np.float64(want).tobytes()
             assert not (blockwise[v] and want)  # (the bound never settles one outside)
             settled += bool(blockwise[v] and loose[v] > 1e-9 - 1e-12)

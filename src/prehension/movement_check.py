@@ -4,7 +4,8 @@ a candidate via posture (eq. 16) clear of everything at g moments, within the jo
 Distances ask MuJoCo (:mod:`prehension.collision`); the moments follow the profiles of
 :mod:`prehension.movement`.  The via level's cost, level (b), is
 :class:`prehension.costs.ViaCost`; the candidates judged beside the stored vias come from
-:mod:`prehension.via_candidates`.
+:mod:`prehension.via_candidates`; the joint-range bounds along the movement are
+:mod:`prehension.movement_ranges`.
 """
 
 from __future__ import annotations
@@ -20,12 +21,10 @@ from prehension.collision import CollisionChecker
 from prehension.constraints import Requirement
 from prehension.model import Arm
 from prehension.movement import compound_weights, main_fraction, via_offset
+from prehension.movement_ranges import RangeBound
 
 #: Most via answers a movement check keeps (:meth:`MovementClear.violation`).
 _KNOWN_VIAS = 100_000
-
-#: Moments per block of the blockwise range bound (:meth:`MovementClear._batch_ranges`).
-_RANGE_BLOCK = 5
 
 
 def _coarse_to_fine(n: int) -> np.ndarray:
@@ -107,23 +106,9 @@ class MovementClear(Requirement):
         # (Each moment's row of the main part, its via weight and its time, for a moment
         # computed alone: :meth:`_moment_shortfall`.)
         self._main_rows = list(self._main_part)
-        self._main_columns = np.ascontiguousarray(self._main_part.T)  # (9, g)
         self._weights = self.via.tolist()
         self._times = self.u.tolist()
-        self._main_high = self._main_part.max(axis=0)
-        self._main_low = self._main_part.min(axis=0)
-        self._bump_high = float(self.via.max())
-        # The same bound block by block (:data:`_RANGE_BLOCK` moments each): each block's
-        # extremes of the main part and its largest via weight.
-        # (Every via weight sin^3 is >= 0, which the bounds assume.)
-        # (The moments padded to whole blocks with copies of the last: the same extremes.)
-        blocks = -(-moments // _RANGE_BLOCK)
-        pad = np.r_[np.arange(moments), np.full(blocks * _RANGE_BLOCK - moments, moments - 1)]
-        main = self._main_part[pad].reshape(blocks, _RANGE_BLOCK, -1)
-        # (By joint: (9, blocks) each; the weights (blocks,).)
-        self._block_high = np.ascontiguousarray(main.max(axis=1).T)
-        self._block_low = np.ascontiguousarray(main.min(axis=1).T)
-        self._block_bump = self.via[pad].reshape(blocks, _RANGE_BLOCK).max(axis=1)
+        self.ranges = RangeBound(self._main_part, self.via, self.lower, self.upper, self.reach)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
         self._order_list: list[int] = self.order.tolist()
@@ -293,105 +278,14 @@ class MovementClear(Requirement):
     def _batch_ranges(
         self, vias: NDArray[np.float64]
     ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64]]:
-        """:meth:`_outside`'s work for every via of ``vias`` (n, 9) at once, row by row the
-        same numbers: whether the bound keeps the movement within the ranges for certain
-        (n,); for the rest, their row in the third array (else -1), (n,); and how far each
-        joint's moments pass its limits at most [rad], (rows, 9) (:meth:`_beyond`)."""
-        offset = vias - self.start
-        high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
-        low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
-        inside = np.asarray(
-            np.maximum((high - self.upper).max(axis=1), (self.lower - low).max(axis=1))
-            <= 1e-9 - 1e-12
-        )
-        unsure = np.flatnonzero(~inside)
-        if len(unsure):
-            # The same bound block by block for those the first leaves unsure.
-            sure = self._blockwise_inside(offset[unsure])
-            inside[unsure[sure]] = True
-            unsure = unsure[~sure]
-        rows = np.full(len(vias), -1, dtype=np.int64)
-        rows[unsure] = np.arange(len(unsure))
-        return inside, rows, self._beyond(offset[unsure])
-
-    def _beyond(self, offset: NDArray[np.float64]) -> NDArray[np.float64]:
-        """How far each joint's moments pass its limits at most [rad] for the movements with
-        via offsets ``offset`` (vias less the start, (n, 9)), (n, 9): exactly (the largest
-        over the moments of :meth:`postures`, bit for bit) for each joint that the bound
-        over all moments lets pass a limit, and that bound (<= 0) for the rest.
-
-        Only how far past a limit counts (:meth:`_carried` takes the positive part; an
-        answer is 0 unless some joint passes by more than 1e-9 rad), so a joint held within
-        its range by the bound adds nothing either way; the moments are computed only for
-        the others.  Each joint's largest excursion above its upper limit is its largest
-        angle less the limit (rounding is monotonic), and so below.
-        """
-        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
-        beyond = np.maximum(
-            self._main_high + pos * self._bump_high - self.upper,
-            self.lower - (self._main_low + neg * self._bump_high),
-        )
-        rows, joints = np.nonzero(beyond > 0.0)
-        main = self._main_columns
-        for begin in range(0, len(rows), 1024):  # (the moments of 1024 joints at a time)
-            r, j = rows[begin : begin + 1024], joints[begin : begin + 1024]
-            angles = main[j] + offset[r, j][:, None] * self.via
-            beyond[r, j] = np.maximum(
-                angles.max(axis=1) - self.upper[j], self.lower[j] - angles.min(axis=1)
-            )
-        return beyond
-
-    def _blockwise_inside(self, offset: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Whether the movements with via offsets ``offset`` (vias less the start, (n, 9))
-        stay within the joint ranges for certain, by the range bound taken block by block
-        (:data:`_RANGE_BLOCK` moments), (n,).
-
-        Tighter than the bound over all moments at once (the main part's extremes and the
-        via weight's peak fall at different moments), and as safe: within a block each
-        moment's angle, main part plus offset times weight, rounds to no more than the
-        block's largest main part plus the offset's positive part times the block's largest
-        weight (every weight is >= 0, and rounding is monotonic), nor less than the
-        counterpart below; so a movement it keeps clear of the limits by more than rounding
-        has every moment within them, as the moments themselves would show.  Each block's
-        bound is no looser than the one over all moments, so only the joints that one leaves
-        unsure are taken block by block.
-        """
-        pos, neg = np.maximum(offset, 0.0), np.minimum(offset, 0.0)
-        loose = np.maximum(
-            self._main_high + pos * self._bump_high - self.upper,
-            self.lower - (self._main_low + neg * self._bump_high),
-        )
-        rows, joints = np.nonzero(loose > 1e-9 - 1e-12)
-        bump = self._block_bump
-        high = (self._block_high[joints] + pos[rows, joints][:, None] * bump).max(axis=1)
-        low = (self._block_low[joints] + neg[rows, joints][:, None] * bump).min(axis=1)
-        unsure = np.maximum(high - self.upper[joints], self.lower[joints] - low) > 1e-9 - 1e-12
-        inside = np.ones(len(offset), dtype=bool)
-        inside[rows[unsure]] = False
-        return inside
+        """The joint-range verdicts of every via of ``vias`` (n, 9) at once
+        (:meth:`RangeBound.batch <prehension.movement_ranges.RangeBound.batch>`)."""
+        return self.ranges.batch(vias - self.start)
 
     def _outside(self, via: NDArray[np.float64]) -> float:
         """0 when every moment of the movement through ``via`` lies within the joint ranges,
         else 1 mm plus how far past a limit the body would be carried [m]."""
-        offset = via - self.start
-        # Within the ranges for certain when each joint's extremes over the moments, bounded
-        # from the main part's extremes and the largest via weight, keep clear of the limits
-        # by more than rounding, over all moments or block by block; only otherwise are the
-        # moments examined, of the joints that may pass a limit (:meth:`_beyond`).
-        high = self._main_high + np.maximum(offset, 0.0) * self._bump_high
-        low = self._main_low + np.minimum(offset, 0.0) * self._bump_high
-        if (
-            float(np.maximum(high - self.upper, self.lower - low).max()) > 1e-9 - 1e-12
-            and not self._blockwise_inside(offset[None, :])[0]
-            and (outside := self._beyond(offset[None, :])[0]).max() > 1e-9
-        ):
-            return self._carried(outside)
-        return 0.0
-
-    def _carried(self, outside: NDArray[np.float64]) -> float:
-        """1 mm plus how far the body is carried past the limits by joints that pass them by
-        ``outside`` [rad], (9,) [m]."""
-        return float(0.001 + np.maximum(outside, 0.0) @ self.reach)
+        return self.ranges.outside(via - self.start)
 
     def _moment_shortfall(
         self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
@@ -455,7 +349,7 @@ class MovementClear(Requirement):
         if batch[2][index]:
             return self.violation(via, 0.0, key)
         beyond = batch[4][batch[3][index]]
-        return self.violation(via, self._carried(beyond) if beyond.max() > 1e-9 else 0.0, key)
+        return self.violation(via, self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0, key)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
