@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from prehension.constraints import Hierarchy
 from prehension.costs import TravelCost
 from prehension.goal_requirements import BodyClear, GraspOnTarget
-from prehension.grasp_family import Members, arm_family, on_axis
+from prehension.grasp_family import SURE_MISS, Members, arm_family, on_axis
 from prehension.model import FINGER_JOINTS, Arm, varying_joints
 
 
@@ -103,18 +103,31 @@ def _apertures(
     return np.asarray(np.abs(index - thumb))
 
 
+#: Largest difference of two refined hands' digit angles [rad] for which a sure miss of
+#: one (:attr:`HandMemo.misses`) holds for the other: the pads move by less than a
+#: nanometre, a ten-thousandth of :data:`~prehension.grasp_family.SURE_MISS`.
+SAME_HAND = 1e-9
+
+
 class HandMemo:
     """What hand re-choice found for one set of hand requirements (one way of taking the
     object, within one plan), for a later round that meets the same candidates: the pools
     refined (:func:`refine_hands`), by their bytes and aperture; each candidate's verdict,
     by its bytes; each hand's grasp over the whole circle (:func:`circle_grasp`), by its
     bytes.  The verdicts are those of the requirements alone (constraints 1-2): the same
-    whatever posture the finger travel cost is counted from."""
+    whatever posture the finger travel cost is counted from.
+
+    A later round whose arm differs (another goal) refines the same stored digits to hands
+    that differ from this round's in their last bits only: :attr:`misses` keeps, by the
+    stored digits' bytes and the aperture, the refined digits of each candidate that missed
+    a requirement by more than :data:`~prehension.grasp_family.SURE_MISS`; such a candidate
+    refined within :data:`SAME_HAND` of them misses it there too and is not judged again."""
 
     def __init__(self) -> None:
         self.pools: dict[tuple[bytes, float], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
         self.verdicts: dict[bytes, bool] = {}
         self.grasps: dict[bytes, NDArray[np.float64] | None] = {}
+        self.misses: dict[tuple[bytes, float], NDArray[np.float64]] = {}
 
     def refined(
         self, arm: Arm, pool: NDArray[np.float64], aperture: float
@@ -176,7 +189,13 @@ def other_hands(
             continue
         keys = [refined[i].tobytes() for i in rows] if verdicts is not None else []
         fresh = rows if verdicts is None else [i for i, k in zip(rows, keys) if k not in verdicts]
+        if memo is not None and memo.misses:
+            fresh = [i for i in fresh if not _sure_miss(memo, pool[i], refined[i], aperture)]
         judged = dict(zip(fresh, hand.evaluate_all(refined[fresh]))) if fresh else {}
+        if memo is not None:
+            for i, values in judged.items():
+                if _misses_surely(hand, values):
+                    memo.misses[(pool[i, fj].tobytes(), float(aperture))] = refined[i, fj]
         for n, i in enumerate(rows):
             q = refined[i]
             if not spaced(q):
@@ -187,8 +206,8 @@ def other_hands(
                 )
                 if verdicts is not None:
                     verdicts[keys[n]] = ok
-            else:
-                ok = verdicts is not None and verdicts[keys[n]]
+            else:  # judged before, or a sure miss of an earlier round's
+                ok = verdicts is not None and verdicts.get(keys[n], False)
             if ok:
                 out.append(q.copy())
                 taken = np.vstack((taken, q[fj][None, :]))
@@ -200,6 +219,26 @@ def other_hands(
 #: A miss [m or cost units] below which a level judged within a batch is judged again alone
 #: (a batch's values may differ from a lone row's in the last bits).
 _NEAR_MISS = 1e-9
+
+
+def _misses_surely(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
+    """Whether ``values`` (one candidate's) miss some requirement by more than
+    :data:`~prehension.grasp_family.SURE_MISS`: a requirement a miss that much smaller
+    would still fail."""
+    return any(
+        c.kind == "requirement" and not bool(c.satisfied(np.asarray(val - SURE_MISS)))
+        for c, val in zip(hierarchy.constraints, values)
+    )
+
+
+def _sure_miss(
+    memo: HandMemo, row: NDArray[np.float64], refined: NDArray[np.float64], aperture: float
+) -> bool:
+    """Whether an earlier round refined the stored digits of ``row`` (the pool's row) to
+    within :data:`SAME_HAND` of ``refined`` and saw that hand miss surely."""
+    fj = list(FINGER_JOINTS)
+    before = memo.misses.get((row[fj].tobytes(), float(aperture)))
+    return before is not None and float(np.abs(before - refined[fj]).max()) <= SAME_HAND
 
 
 def _maybe_acceptable(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
