@@ -183,8 +183,13 @@ def other_hands(
         # (Every taken hand at once: the same maxima, the same answer.)
         return not len(out) or float(np.abs(taken - q[fj]).max(axis=1).min()) >= spacing
 
+    digits = refined[:, fj]
     for at in range(0, len(order), max(1, chunk)):
-        rows = [int(i) for i in order[at : at + chunk] if spaced(refined[i])]
+        block = order[at : at + chunk]
+        if len(out):  # (the chunk's rows against every taken hand at once: the same answers)
+            apart = np.abs(taken[None, :, :] - digits[block][:, None, :]).max(axis=2).min(axis=1)
+            block = block[apart >= spacing]
+        rows = [int(i) for i in block]
         if not rows:
             continue
         keys = [refined[i].tobytes() for i in rows] if verdicts is not None else []
@@ -196,9 +201,10 @@ def other_hands(
             for i, values in judged.items():
                 if _misses_surely(hand, values):
                     memo.misses[(pool[i, fj].tobytes(), float(aperture))] = refined[i, fj]
+        grown = False  # whether a hand was taken since the chunk's rows were spaced
         for n, i in enumerate(rows):
             q = refined[i]
-            if not spaced(q):
+            if grown and not spaced(q):
                 continue
             if i in judged:
                 ok = _maybe_acceptable(hand, judged[i]) and hand.acceptable(
@@ -211,6 +217,7 @@ def other_hands(
             if ok:
                 out.append(q.copy())
                 taken = np.vstack((taken, q[fj][None, :]))
+                grown = True
                 if len(out) >= count:
                     return out
     return out
