@@ -51,14 +51,22 @@ def _sampled(
     centre: NDArray[np.float64],
     span: float,
     step: float,
+    near: GraspOnTarget | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """:func:`arm_family`, and each member's hand angle in steps from ``goal``'s (n,)."""
+    """:func:`arm_family`, and each member's hand angle in steps from ``goal``'s (n,).
+
+    ``near``: sample only the hand angles whose pad line lies within reach of its grasp
+    axis (:func:`_aligned`); each sampled member as in the whole family, bit for bit."""
     pts = arm.planar(goal)
     phi0 = float(pts.hand_angle)
     c, s_ = np.cos(phi0), np.sin(phi0)
     rel = arm.grasp_point(goal) - pts.wrist
     in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
     offsets = np.arange(-span, span + step / 2, step)
+    steps = np.rint(offsets / step).astype(np.int64)
+    if near is not None:
+        keep = _aligned(arm, goal, offsets, near)
+        offsets, steps = offsets[keep], steps[keep]
     phi = phi0 + offsets
     cp, sp = np.cos(phi), np.sin(phi)
     wrist = centre[None, :] - np.stack(
@@ -78,14 +86,72 @@ def _sampled(
     family = np.repeat(goal[None, :], len(phi), axis=0)
     family[:, 0], family[:, 1], family[:, 2] = shoulder, elbow, wrist_angle
     ok &= arm.in_limits(family)
-    steps = np.rint(offsets / step).astype(np.int64)
     return family[ok], steps[ok]
+
+
+#: Slack [m] on constraint 5's tolerance within which :func:`_aligned` keeps a hand angle:
+#: far above the rounding of the hand angles (1e-12 rad at the lever), far below a step.
+ALIGN_SLACK = 1e-6
+
+
+def _aligned(
+    arm: Arm, goal: NDArray[np.float64], offsets: NDArray[np.float64], on_target: GraspOnTarget
+) -> NDArray[np.bool_]:
+    """The hand-angle offsets from ``goal``'s [rad] at which a member's pad line could lie
+    along ``on_target``'s grasp axis: those whose angle off it, weighed at the lever, is
+    within the tolerance and :data:`ALIGN_SLACK` (the member's pad line is ``goal``'s
+    turned by the offset; its grasp point's miss only adds to constraint 5's)."""
+    direction = on_target.direction
+    if direction is None:  # a round object: every hand angle
+        return np.ones(len(offsets), dtype=bool)
+    index, thumb = arm.pads(goal[None, :])
+    line = float(np.angle(thumb[0] - index[0]))
+    off = np.abs((line + offsets - direction + np.pi / 2) % np.pi - np.pi / 2)
+    return np.asarray(on_target.lever * off <= on_target.tolerance + ALIGN_SLACK)
+
+
+def _members(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    span: float,
+    step: float,
+    on_target: GraspOnTarget | None,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`on_axis` of :func:`_sampled` (the members and their steps), bit for bit.
+
+    For a grasp axis only the hand angles :func:`_aligned` keeps are sampled; the pads of
+    those members are then computed as within the whole family when the shoulder, elbow
+    and wrist each vary among them, as they vary in the whole family (:meth:`Arm.pads`),
+    and else the whole family is sampled."""
+    if on_target is None or on_target.direction is None:
+        return _sampled(arm, goal, centre, span, step)
+    family, steps = _sampled(arm, goal, centre, span, step, near=on_target)
+    if not len(family):  # no member near the axis: none on it
+        return family, steps
+    if len(family) < 2 or not bool((family[:, :3] != family[0, :3]).any(axis=0).all()):
+        family, steps = _sampled(arm, goal, centre, span, step)
+    keep = _on_axis(family, on_target)
+    return family[keep], steps[keep]
 
 
 def on_axis(family: NDArray[np.float64], on_target: GraspOnTarget | None) -> NDArray[np.float64]:
     """The members of an arm family whose pad line lies along ``on_target``'s grasp axis
     (all of them for a round object)."""
     return family[_on_axis(family, on_target)]
+
+
+def aligned_family(
+    arm: Arm,
+    goal: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    on_target: GraspOnTarget | None,
+    span: float = np.radians(90.0),
+    step: float = STEP,
+) -> NDArray[np.float64]:
+    """``on_axis(arm_family(arm, goal, centre, span, step), on_target)``, bit for bit,
+    sampling only the hand angles near the grasp axis."""
+    return _members(arm, goal, centre, span, step, on_target)[0]
 
 
 def _on_axis(family: NDArray[np.float64], on_target: GraspOnTarget | None) -> NDArray[np.bool_]:
@@ -123,9 +189,7 @@ class Members:
         on_target: GraspOnTarget | None = None,
         span: float = np.radians(90.0),
     ) -> None:
-        family, steps = _sampled(arm, goal, centre, span, STEP)
-        keep = _on_axis(family, on_target)
-        self.postures, self.steps = family[keep], steps[keep]
+        self.postures, self.steps = _members(arm, goal, centre, span, STEP, on_target)
         self.costs = cost.evaluate(self.postures) if len(self.postures) else np.zeros(0)
         self._clear = clear
         self._misses: dict[int, float] = {}

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from prehension.constraints import Hierarchy
 from prehension.costs import TravelCost
 from prehension.goal_requirements import BodyClear, GraspOnTarget
-from prehension.grasp_family import SURE_MISS, Members, arm_family, on_axis
+from prehension.grasp_family import SURE_MISS, Members, aligned_family, arm_family, on_axis
 from prehension.model import FINGER_JOINTS, Arm, varying_joints
 
 
@@ -364,7 +364,7 @@ def arm_alternatives(
     spacing: float = np.radians(15.0),
 ) -> list[NDArray[np.float64]]:
     """Up to ``count`` other clear grasps of the family, cheapest first, hand angles apart."""
-    family = on_axis(arm_family(arm, goal, centre), on_target)
+    family = aligned_family(arm, goal, centre, on_target)
     if not len(family):
         return []
     taken = [float(goal[:3].sum())]
