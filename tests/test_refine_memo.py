@@ -198,7 +198,8 @@ def _plain_refine_hands(arm: Arm, postures: np.ndarray, aperture: float):  # typ
 def test_hand_refinement_of_the_moving_rows_alone_matches_the_whole_batch() -> None:
     """refine_hands steps only the rows still off their aperture: the postures and
     verdicts of stepping the whole batch every time, bit for bit (pools with converging
-    and failing rows, one of them with a digit joint that does not vary)."""
+    and failing rows, some with a digit joint that does not vary or a digit whose joints
+    are alike in every row)."""
     arm = Arm.load()
     rng = np.random.default_rng(4)
     converged = failed = 0
@@ -208,6 +209,9 @@ def test_hand_refinement_of_the_moving_rows_alone_matches_the_whole_batch() -> N
         pool[:, FINGER_JOINTS] = stored.array()[:, FINGER_JOINTS]
         if t % 5 == 0:
             pool[:, FINGER_JOINTS[1]] = pool[0, FINGER_JOINTS[1]]
+        elif t % 5 in (1, 2):  # one digit's whole chain alike in every row (a pad fixed)
+            chain = [4, 5, 6] if t % 5 == 1 else [3, 7, 8]
+            pool[:, chain] = pool[0, chain]
         aperture = float(rng.uniform(0.0, 0.12))
         fast, ok = refine_hands(arm, pool, aperture)
         plain, plain_ok = _plain_refine_hands(arm, pool, aperture)

@@ -13,6 +13,8 @@ goals (:func:`other_hands`).  The family's members and their body checks live in
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -84,12 +86,16 @@ def refine_hands(
         qa, apa = q[active], ap[active]
         err = aperture - apa
         grad = np.empty((len(active), len(fj)))
+        chains = _Chains(arm, qa, now)
         for c, j in enumerate(fj):
-            dq = qa.copy()
-            dq[:, j] += 1e-6
             moved = now.copy()
             moved[j] = bool(np.any(q[:, j] + 1e-6 != q[0, j] + 1e-6))
-            grad[:, c] = (_apertures(arm, dq, moved) - apa) / 1e-6
+            if moved[j] == now[j]:  # (the rows' joint j moved by 1e-6, as dq[:, j] += 1e-6)
+                grad[:, c] = (chains.aperture_moved(j, qa[:, j] + 1e-6) - apa) / 1e-6
+            else:  # (the step makes a joint's column equal: its value as the batch's)
+                dq = qa.copy()
+                dq[:, j] += 1e-6
+                grad[:, c] = (_apertures(arm, dq, moved) - apa) / 1e-6
         step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
         q[np.ix_(active, np.asarray(fj))] = np.clip(qa[:, fj] + step, lo, hi)
     return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
@@ -101,6 +107,74 @@ def _apertures(
     """``arm.aperture`` of rows of a batch whose varying joints are ``varying`` [m]."""
     index, thumb = arm.pads(postures, varying=varying)
     return np.asarray(np.abs(index - thumb))
+
+
+#: The joints of each digit's chain (Table 1 order): the index finger's, the thumb's.
+_INDEX_CHAIN, _THUMB_CHAIN = (4, 5, 6), (3, 7, 8)
+
+
+class _Chains:
+    """The two digit chains of :meth:`~prehension.model.Arm.pads` for a batch (n, 9) whose
+    varying joints are ``varying``, in its own arithmetic (the same complex exponentials of
+    the same layout, the same nested products), so that the aperture with one digit joint
+    moved recomputes only that joint's exponential and that digit's chain: the value of
+    ``arm.pads(moved, varying=varying)``, bit for bit, the other digit's pad unchanged."""
+
+    def __init__(self, arm: Arm, postures: NDArray[np.float64], varying: NDArray[np.bool_]):
+        self.o = arm._complex_offsets
+        self.varying = varying
+        self.columns = np.cumsum(varying) - 1
+        self.table = np.exp(1j * postures[:, varying])  # (n, k), as Arm.pads draws it
+        self.first = postures[0].copy()
+        self.e = self._turns(self.table, postures[0])
+        e, o = self.e, self.o
+        self.hand = e[0] * e[1] * e[2]
+        self.wrist = complex(*arm.shoulder_xy) + e[0] * (o["upper"] + e[1] * o["fore"])
+        self.index = self._index(e)
+        self.thumb = self._thumb(e)
+
+    def _turns(self, table: NDArray[np.complex128], first: NDArray[np.float64]) -> list[Any]:
+        """The nine joints' turns: rows of ``table`` (n, k) for the varying joints, else
+        the first posture's (``first``, (9,)) as one complex number."""
+        rows = table.T
+        return [
+            rows[int(self.columns[j])] if self.varying[j] else complex(np.exp(1j * first[j]))
+            for j in range(9)
+        ]
+
+    def _index(self, e: list[Any]) -> Any:
+        o = self.o
+        return self.wrist + self.hand * (
+            o["palm"] + e[4] * (o["i1"] + e[5] * (o["i2"] + e[6] * o["ipad"]))
+        )
+
+    def _thumb(self, e: list[Any]) -> Any:
+        o = self.o
+        return self.wrist + self.hand * (
+            o["thumb0"] + e[3] * (o["t1"] + e[7] * (o["t2"] + e[8] * o["tpad"]))
+        )
+
+    def aperture_moved(self, joint: int, column: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The aperture [m] of the batch with digit ``joint`` at the angles ``column`` (n,)
+        [rad] instead, every other joint as it was."""
+        first = self.first.copy()
+        first[joint] = column[0]
+        if self.varying[joint]:
+            table = self.table.copy()
+            table[:, int(self.columns[joint])] = np.exp(1j * column)
+            e = self.e.copy()
+            e[joint] = table.T[int(self.columns[joint])]
+        else:
+            e = self._turns(self.table, first)
+        if joint in _INDEX_CHAIN:
+            index, thumb = self._index(e), self.thumb
+        else:
+            index, thumb = self.index, self._thumb(e)
+        if not isinstance(index, np.ndarray):  # (a pad no varying joint moves: as Arm.pads)
+            index = np.broadcast_to(index, (len(column),))
+        if not isinstance(thumb, np.ndarray):
+            thumb = np.broadcast_to(thumb, (len(column),))
+        return np.asarray(np.abs(index - thumb))
 
 
 #: Largest difference of two refined hands' digit angles [rad] for which a sure miss of
