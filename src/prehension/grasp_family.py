@@ -55,7 +55,7 @@ def _sampled(
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """:func:`arm_family`, and each member's hand angle in steps from ``goal``'s (n,).
 
-    ``near``: sample only the hand angles whose pad line lies within reach of its grasp
+    ``near``: sample only the hand angles at which the pad line could lie along its grasp
     axis (:func:`_aligned`); each sampled member as in the whole family, bit for bit."""
     pts = arm.planar(goal)
     phi0 = float(pts.hand_angle)
