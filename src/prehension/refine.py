@@ -5,7 +5,8 @@ lattice).  With the hand's shape fixed, the arm postures that put the pads' midp
 on the object's centre form a one-parameter family indexed by the hand's angle
 (:func:`arm_family`); the refinement takes the cheapest clear member (:func:`refine_arm`),
 goal re-choice takes others (:func:`arm_alternatives`), and the hand's aperture is brought
-into constraint 2's window by Newton steps on the finger joints (:func:`refine_hand`).
+into constraint 2's window by Newton steps on the finger joints (:func:`refine_hand`, in
+:mod:`prehension.hand_aperture`).
 When no arm posture grasps with the chosen hand, hand re-choice takes the hand's next-best
 goals (:func:`other_hands`).  The family's members and their body checks live in
 :mod:`prehension.grasp_family`.
@@ -19,88 +20,14 @@ from numpy.typing import NDArray
 from prehension.constraints import Hierarchy
 from prehension.costs import TravelCost
 from prehension.goal_requirements import BodyClear, GraspOnTarget
-from prehension.grasp_family import Members, arm_family, on_axis
-from prehension.model import FINGER_JOINTS, Arm, varying_joints
+from prehension.grasp_family import SURE_MISS, Members, aligned_family, arm_family, on_axis
+from prehension.hand_aperture import refine_hand, refine_hands
+from prehension.model import FINGER_JOINTS, Arm
 
-
-def refine_hand(
-    arm: Arm, posture: NDArray[np.float64], aperture: float
-) -> NDArray[np.float64] | None:
-    """Sub-grain refinement of the hand's goal when the lattice misses constraint 2's window.
-
-    Minimum-norm Newton steps on the finger joints bring the aperture to ``aperture`` [m];
-    ``None`` if that leaves the joint limits.  The caller re-judges the result by the hand's
-    hierarchy (constraint 1 asks MuJoCo again).
-    """
-    q = posture.copy()
-    fj = list(FINGER_JOINTS)
-    for _ in range(10):
-        err = aperture - float(arm.aperture(q))
-        if abs(err) < 1e-6:
-            break
-        grad = np.empty(len(fj))
-        for c, j in enumerate(fj):
-            dq = q.copy()
-            dq[j] += 1e-6
-            grad[c] = (float(arm.aperture(dq)) - float(arm.aperture(q))) / 1e-6
-        q[fj] = np.clip(
-            q[fj] + grad * err / max(float(grad @ grad), 1e-12), arm.lower[fj], arm.upper[fj]
-        )
-    if abs(aperture - float(arm.aperture(q))) > 1e-4:
-        return None
-    return q
-
-
-def refine_hands(
-    arm: Arm, postures: NDArray[np.float64], aperture: float
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """:func:`refine_hand` for a batch (n, 9) at once: the refined postures and whether each
-    reached ``aperture`` [m] within 0.1 mm (the rows :func:`refine_hand` would not return
-    ``None`` for).
-
-    Each Newton step asks about the rows still more than 1 um off alone, with the whole
-    batch's varying joints (:meth:`~prehension.model.Arm.pads`: the values of the whole
-    batch, bit for bit); a row that reached the aperture keeps its posture and its value.
-    """
-    q = np.array(postures, dtype=np.float64, copy=True)
-    fj = list(FINGER_JOINTS)
-    lo, hi = arm.lower[fj], arm.upper[fj]
-    ap = np.zeros(len(q))
-    active = np.zeros(0, dtype=np.int64)
-    varying: NDArray[np.bool_] | None = None
-    for _ in range(10):
-        now = varying_joints(q)
-        if varying is None or not np.array_equal(now, varying):
-            # (The batch's joints that vary changed: every row's value again, as the whole
-            # batch's would be.)
-            ap = _apertures(arm, q, now)
-            active = np.flatnonzero(np.abs(aperture - ap) >= 1e-6)
-        elif len(active):
-            ap[active] = _apertures(arm, q[active], now)
-            active = active[np.abs(aperture - ap[active]) >= 1e-6]
-        varying = now
-        if not len(active):
-            break
-        qa, apa = q[active], ap[active]
-        err = aperture - apa
-        grad = np.empty((len(active), len(fj)))
-        for c, j in enumerate(fj):
-            dq = qa.copy()
-            dq[:, j] += 1e-6
-            moved = now.copy()
-            moved[j] = bool(np.any(q[:, j] + 1e-6 != q[0, j] + 1e-6))
-            grad[:, c] = (_apertures(arm, dq, moved) - apa) / 1e-6
-        step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
-        q[np.ix_(active, np.asarray(fj))] = np.clip(qa[:, fj] + step, lo, hi)
-    return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
-
-
-def _apertures(
-    arm: Arm, postures: NDArray[np.float64], varying: NDArray[np.bool_]
-) -> NDArray[np.float64]:
-    """``arm.aperture`` of rows of a batch whose varying joints are ``varying`` [m]."""
-    index, thumb = arm.pads(postures, varying=varying)
-    return np.asarray(np.abs(index - thumb))
+#: Largest difference of two refined hands' digit angles [rad] for which a sure miss of
+#: one (:attr:`HandMemo.misses`) holds for the other: the pads move by less than a
+#: nanometre, a ten-thousandth of :data:`~prehension.grasp_family.SURE_MISS`.
+SAME_HAND = 1e-9
 
 
 class HandMemo:
@@ -109,12 +36,19 @@ class HandMemo:
     refined (:func:`refine_hands`), by their bytes and aperture; each candidate's verdict,
     by its bytes; each hand's grasp over the whole circle (:func:`circle_grasp`), by its
     bytes.  The verdicts are those of the requirements alone (constraints 1-2): the same
-    whatever posture the finger travel cost is counted from."""
+    whatever posture the finger travel cost is counted from.
+
+    A later round whose arm differs (another goal) refines the same stored digits to hands
+    that differ from this round's in their last bits only: :attr:`misses` keeps, by the
+    stored digits' bytes and the aperture, the refined digits of each candidate that missed
+    a requirement by more than :data:`~prehension.grasp_family.SURE_MISS`; such a candidate
+    refined within :data:`SAME_HAND` of them misses it there too and is not judged again."""
 
     def __init__(self) -> None:
         self.pools: dict[tuple[bytes, float], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
         self.verdicts: dict[bytes, bool] = {}
         self.grasps: dict[bytes, NDArray[np.float64] | None] = {}
+        self.misses: dict[tuple[bytes, float], NDArray[np.float64]] = {}
 
     def refined(
         self, arm: Arm, pool: NDArray[np.float64], aperture: float
@@ -170,16 +104,28 @@ def other_hands(
         # (Every taken hand at once: the same maxima, the same answer.)
         return not len(out) or float(np.abs(taken - q[fj]).max(axis=1).min()) >= spacing
 
+    digits = refined[:, fj]
     for at in range(0, len(order), max(1, chunk)):
-        rows = [int(i) for i in order[at : at + chunk] if spaced(refined[i])]
+        block = order[at : at + chunk]
+        if len(out):  # (the chunk's rows against every taken hand at once: the same answers)
+            apart = np.abs(taken[None, :, :] - digits[block][:, None, :]).max(axis=2).min(axis=1)
+            block = block[apart >= spacing]
+        rows = [int(i) for i in block]
         if not rows:
             continue
         keys = [refined[i].tobytes() for i in rows] if verdicts is not None else []
         fresh = rows if verdicts is None else [i for i, k in zip(rows, keys) if k not in verdicts]
+        if memo is not None and memo.misses:
+            fresh = [i for i in fresh if not _sure_miss(memo, pool[i], refined[i], aperture)]
         judged = dict(zip(fresh, hand.evaluate_all(refined[fresh]))) if fresh else {}
+        if memo is not None:
+            for i, values in judged.items():
+                if _misses_surely(hand, values):
+                    memo.misses[(pool[i, fj].tobytes(), float(aperture))] = refined[i, fj]
+        grown = False  # whether a hand was taken since the chunk's rows were spaced
         for n, i in enumerate(rows):
             q = refined[i]
-            if not spaced(q):
+            if grown and not spaced(q):
                 continue
             if i in judged:
                 ok = _maybe_acceptable(hand, judged[i]) and hand.acceptable(
@@ -187,11 +133,12 @@ def other_hands(
                 )
                 if verdicts is not None:
                     verdicts[keys[n]] = ok
-            else:
-                ok = verdicts is not None and verdicts[keys[n]]
+            else:  # judged before, or a sure miss of an earlier round's
+                ok = verdicts is not None and verdicts.get(keys[n], False)
             if ok:
                 out.append(q.copy())
                 taken = np.vstack((taken, q[fj][None, :]))
+                grown = True
                 if len(out) >= count:
                     return out
     return out
@@ -200,6 +147,26 @@ def other_hands(
 #: A miss [m or cost units] below which a level judged within a batch is judged again alone
 #: (a batch's values may differ from a lone row's in the last bits).
 _NEAR_MISS = 1e-9
+
+
+def _misses_surely(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
+    """Whether ``values`` (one candidate's) miss some requirement by more than
+    :data:`~prehension.grasp_family.SURE_MISS`: a requirement a miss that much smaller
+    would still fail."""
+    return any(
+        c.kind == "requirement" and not bool(c.satisfied(np.asarray(val - SURE_MISS)))
+        for c, val in zip(hierarchy.constraints, values)
+    )
+
+
+def _sure_miss(
+    memo: HandMemo, row: NDArray[np.float64], refined: NDArray[np.float64], aperture: float
+) -> bool:
+    """Whether an earlier round refined the stored digits of ``row`` (the pool's row) to
+    within :data:`SAME_HAND` of ``refined`` and saw that hand miss surely."""
+    fj = list(FINGER_JOINTS)
+    before = memo.misses.get((row[fj].tobytes(), float(aperture)))
+    return before is not None and float(np.abs(before - refined[fj]).max()) <= SAME_HAND
 
 
 def _maybe_acceptable(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
@@ -318,7 +285,7 @@ def arm_alternatives(
     spacing: float = np.radians(15.0),
 ) -> list[NDArray[np.float64]]:
     """Up to ``count`` other clear grasps of the family, cheapest first, hand angles apart."""
-    family = on_axis(arm_family(arm, goal, centre), on_target)
+    family = aligned_family(arm, goal, centre, on_target)
     if not len(family):
         return []
     taken = [float(goal[:3].sum())]
