@@ -335,3 +335,19 @@ def test_pairs_are_reported_exactly_within_the_margin(fig11) -> None:
         assert all(x < checker.margin for _, x in near)
         assert near == wide_near
     assert seen_beyond > 0  # the wider checker did see pairs the narrow one leaves out
+
+
+def test_the_first_checker_of_a_scene_answers_as_one_with_fresh_data() -> None:
+    # The first checker of a scene takes over the scratch data its model copies were made
+    # with; a second one (while the first lives) makes its own.
+    scene = compose(Cylinder(pos=(0.05, 0.48), diameter=0.04), [Cylinder((-0.06, 0.4), 0.03)])
+    first = CollisionChecker(scene)
+    second = CollisionChecker(scene)
+    assert first.model is second.model and first.data is not second.data
+    rng = np.random.default_rng(2)
+    arm = scene.arm
+    for q in rng.uniform(arm.lower, arm.upper, (40, 9)):
+        assert first.min_distance(q) == second.min_distance(q)
+        assert first.min_distances(q) == second.min_distances(q)
+        assert first.clearance(q) == second.clearance(q)
+        assert first.closest(q) == second.closest(q)

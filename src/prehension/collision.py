@@ -514,6 +514,9 @@ def _prepare(
         # (The pair tables as nested lists: the checks read a few entries at a time.)
         (obj[:, None] | obj[None, :]).tolist(),
         (obstacle[:, None] | obstacle[None, :]).tolist(),
+        # (The scratch data made here, for the first checker: every check sets the posture
+        # and recomputes the kinematics before it reads anything.)
+        [(data, hand_data)],
     )
 
 
