@@ -19,9 +19,12 @@ from hypothesis import strategies as st
 
 from prehension.errors import InvalidInputError
 from prehension.sweep import (
+    GROUP_RUN,
     SweepError,
+    _Dispatch,
     draw_numbers,
     function_reference,
+    grouped,
     load_results,
     run_sweep,
     task_seed,
@@ -62,6 +65,16 @@ def slow_draws(task: dict[str, Any], seed: int) -> dict[str, Any]:
     return draw_numbers(task, seed)
 
 
+_CALLS: list[str] = []  # the task ids this process ran, in order
+
+
+@grouped(lambda task: task["group"])
+def grouped_draws(task: dict[str, Any], seed: int) -> dict[str, Any]:
+    """:func:`draw_numbers`, and which process ran the task after how many others."""
+    _CALLS.append(task["task_id"])
+    return {**draw_numbers(task, seed), "pid": os.getpid(), "nth": len(_CALLS)}
+
+
 def file_ids(path: Path) -> list[str]:
     return [json.loads(line)["task_id"] for line in path.read_text().splitlines()]
 
@@ -87,6 +100,52 @@ def test_one_and_two_workers_give_identical_results(tmp_path: Path) -> None:
     assert other.results != one.results
     r0 = one.results[0]
     assert r0 is not None and len(r0["posture"]) == 9 and r0["aperture_m"] > 0
+
+
+@pytest.mark.parametrize("workers", [0, 2])
+def test_grouped_tasks_run_one_after_another_on_one_process(tmp_path: Path, workers: int) -> None:
+    # Three groups, their tasks interleaved in the task list, and a large one.
+    tasks = [{"task_id": f"d{i:02d}", "n": 3, "group": i % 3} for i in range(12)]
+    tasks += [{"task_id": f"e{i:02d}", "n": 3, "group": 9} for i in range(GROUP_RUN + 3)]
+    report = run_sweep(
+        tasks, grouped_draws, tmp_path / "g.jsonl", seed=4, workers=workers, progress=False
+    )
+    assert report.complete
+    assert [r["task_id"] for r in report.rows] == [t["task_id"] for t in tasks]
+    for g in (0, 1, 2, 9):
+        mine = [r["result"] for r in report.rows if r["task"]["group"] == g]
+        # A group runs in runs of at most GROUP_RUN tasks, one task after another on one
+        # process (a run's last tasks may go to a process that has nothing else left).
+        for k in range(0, len(mine), GROUP_RUN):
+            run = mine[k : k + GROUP_RUN]
+            pids = [r["pid"] for r in run]
+            # Each process's share of a run is one block of it (the owner's first, a
+            # taker's last), run one task after another.
+            for pid in set(pids):
+                at = [i for i, p in enumerate(pids) if p == pid]
+                assert at == list(range(at[0], at[0] + len(at)))
+                nth = [run[i]["nth"] for i in at]
+                assert sorted(nth) == list(range(min(nth), min(nth) + len(nth)))
+            if workers == 0:
+                assert len(set(pids)) == 1
+    # Seeds and draws are those of the ungrouped sweep.
+    plain = run_sweep(tasks, DRAWS, tmp_path / "p.jsonl", seed=4, workers=0, progress=False)
+    assert [r["seed"] for r in report.rows] == [r["seed"] for r in plain.rows]
+    assert [r["result"]["draws"] for r in report.rows] == [r["draws"] for r in plain.results]
+
+
+def test_dispatch_keeps_runs_on_a_worker_and_shares_the_last_ones() -> None:
+    def jobs(name: str, k: int) -> list[tuple[dict[str, Any], int]]:
+        return [({"task_id": f"{name}{i}"}, i) for i in range(k)]
+
+    def ids(job: tuple[dict[str, Any], int] | None) -> str | None:
+        return None if job is None else job[0]["task_id"]
+
+    d = _Dispatch([jobs("a", 3), jobs("b", 2), jobs("c", 4)], 2)
+    # Each worker takes a whole run before the next one; then an idle worker takes over the
+    # last jobs of the other's run; then nothing is left.
+    got = [ids(d.next_job(w)) for w in (0, 1, 0, 1, 1, 0, 1, 0, 0, 0, 1)]
+    assert got == ["a0", "b0", "a1", "b1", "c0", "a2", "c1", "c3", "c2", None, None]
 
 
 def test_failed_sweep_resumes_with_one_row_per_task(tmp_path: Path) -> None:

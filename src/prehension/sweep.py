@@ -25,6 +25,10 @@ state does not survive a fork); ``workers=0`` runs them in the calling process. 
 ``dask_address`` they go to a Dask distributed scheduler (``dask.distributed.Client``).
 Rows are written in completion order; :func:`load_results` returns them in task order.
 
+A task function marked with :func:`grouped` names which tasks belong together (for a grasp,
+the tasks planned in the same scene): the runner runs each group's tasks one after another on
+one worker, so that the worker can keep what they share (results and seeds do not change).
+
 Example::
 
     tasks = [{"task_id": f"g{i:04d}", "diameter": d} for i, d in enumerate(diameters)]
@@ -34,6 +38,7 @@ Example::
 
 from __future__ import annotations
 
+import collections
 import hashlib
 import importlib
 import json
@@ -130,6 +135,50 @@ def _check_seed(seed: int) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or int(seed) < 0:
         raise InvalidInputError("seed", f"must be a non-negative integer, got {seed!r}")
     return int(seed)
+
+
+#: The attribute by which :func:`grouped` marks a task function.
+_GROUP_ATTR = "__sweep_group__"
+#: Most tasks of a group that one worker runs in a row (:func:`grouped`).
+GROUP_RUN = 4
+
+
+def grouped(
+    key: Callable[[Mapping[str, Any]], object],
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Mark a task function's tasks as grouped by ``key(task)`` (a hashable value).
+
+    :func:`run_sweep` runs the pending tasks of a group one after another, on one worker
+    process (in the order of the group's first task; a large group in runs of at most
+    :data:`GROUP_RUN` tasks, and a worker out of work takes over the last tasks of another's
+    run, so that the workers stay evenly loaded), so that a worker can reuse what the tasks
+    of a group share, e.g. a composed scene.  Seeds, results and rows
+    are those of an ungrouped sweep; only the order in which the tasks run changes.
+
+    Example::
+
+        @grouped(lambda task: (task["x"], task["y"]))
+        def one_grasp(task, seed): ...
+    """
+
+    def mark(fn: Callable[..., Any]) -> Callable[..., Any]:
+        setattr(fn, _GROUP_ATTR, key)
+        return fn
+
+    return mark
+
+
+def _groups(jobs: list[tuple[dict[str, Any], int]], fn: Callable[..., Any]) -> list[list[int]]:
+    """The jobs' indices in runs of one group each (:func:`grouped`; at most
+    :data:`GROUP_RUN` long), in the order of their first job; one job a run when ``fn`` is
+    not grouped."""
+    key = getattr(fn, _GROUP_ATTR, None)
+    if key is None:
+        return [[i] for i in range(len(jobs))]
+    by_key: dict[object, list[int]] = {}
+    for i, (task, _) in enumerate(jobs):
+        by_key.setdefault(key(task), []).append(i)
+    return [g[k : k + GROUP_RUN] for g in by_key.values() for k in range(0, len(g), GROUP_RUN)]
 
 
 def function_reference(fn: str | Callable[..., Any]) -> str | Callable[..., Any]:
@@ -485,6 +534,7 @@ def run_sweep(
     if max_tasks is not None:
         pending = pending[: int(max_tasks)]
     jobs = [(t, task_seed(sweep_seed, t["task_id"])) for t in pending]
+    groups = _groups(jobs, resolve_function(ref))
 
     n_ran = n_failed = 0
     first_error: SweepError | None = None
@@ -494,9 +544,11 @@ def run_sweep(
         if dask_address is not None:
             outcomes = _run_dask(jobs, ref, on_error, dask_address)
         elif n_workers == 0:
-            outcomes = _run_inline(jobs, ref, on_error)
+            outcomes = _run_inline([jobs[i] for g in groups for i in g], ref, on_error)
         else:
-            outcomes = _run_processes(jobs, ref, on_error, n_workers)
+            outcomes = _run_processes(
+                [[jobs[i] for i in g] for g in groups], ref, on_error, n_workers
+            )
         for task, tseed, outcome in outcomes:
             if isinstance(outcome, BaseException):
                 if first_error is None:
@@ -572,33 +624,68 @@ def _run_inline(jobs: list[tuple[dict[str, Any], int]], ref: Any, on_error: str)
             return
 
 
+class _Dispatch:
+    """Which job each of ``n`` workers runs next: the rest of its current run of a group
+    (:func:`grouped`), else the next run, else (once every run is handed out) the last job
+    of the run with the most jobs left on another worker, so that no worker idles while
+    jobs remain."""
+
+    def __init__(self, runs: list[list[tuple[dict[str, Any], int]]], n: int) -> None:
+        self._runs = iter(runs)
+        self._left: list[collections.deque[tuple[dict[str, Any], int]]] = [
+            collections.deque() for _ in range(n)
+        ]
+
+    def next_job(self, worker: int) -> tuple[dict[str, Any], int] | None:
+        """The next job of ``worker``, or ``None`` when no job is left."""
+        mine = self._left[worker]
+        if not mine:
+            run = next(self._runs, None)
+            if run is not None:
+                mine.extend(run)
+            else:
+                other = max(self._left, key=len)
+                return other.pop() if other else None
+        return mine.popleft()
+
+
 def _run_processes(
-    jobs: list[tuple[dict[str, Any], int]], ref: Any, on_error: str, n_workers: int
+    runs: list[list[tuple[dict[str, Any], int]]], ref: Any, on_error: str, n_workers: int
 ) -> _Yield:
-    if not jobs:
+    """Run the jobs on ``n_workers`` processes, the jobs of a run on one of them, in order
+    (but for a run's last jobs taken over by an idle worker, see :class:`_Dispatch`)."""
+    if not runs:
         return
     ctx = multiprocessing.get_context("spawn")
-    n = min(n_workers, len(jobs))
-    executor = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
+    n = min(n_workers, sum(len(r) for r in runs))
+    # One single-process pool a worker, so that a run's jobs all go to the same process.
+    executors = [ProcessPoolExecutor(max_workers=1, mp_context=ctx) for _ in range(n)]
     try:
-        # Keep a bounded window of tasks in flight, so a failure stops the sweep quickly and
-        # an interrupt leaves few tasks half-done.
-        queue = iter(jobs)
-        running: dict[Future[_Outcome], tuple[dict[str, Any], int]] = {}
+        # Keep a bounded window of tasks in flight (two a worker), so a failure stops the
+        # sweep quickly and an interrupt leaves few tasks half-done.
+        dispatch = _Dispatch(runs, n)
+        running: dict[Future[_Outcome], tuple[dict[str, Any], int, int]] = {}
+        load = [0] * n
         failed = False
 
         def fill() -> None:
-            while not failed and len(running) < 2 * n:
-                job = next(queue, None)
+            while not failed:
+                w = min(range(n), key=load.__getitem__)
+                if load[w] >= 2:
+                    return
+                job = dispatch.next_job(w)
                 if job is None:
                     return
-                running[executor.submit(_execute, ref, job[0], job[1], on_error)] = job
+                fut = executors[w].submit(_execute, ref, job[0], job[1], on_error)
+                running[fut] = (job[0], job[1], w)
+                load[w] += 1
 
         fill()
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in finished:
-                task, tseed = running.pop(fut)
+                task, tseed, w = running.pop(fut)
+                load[w] -= 1
                 exc = fut.exception()
                 if exc is not None:
                     failed = True
@@ -607,7 +694,8 @@ def _run_processes(
                     yield task, tseed, fut.result()
             fill()
     finally:
-        executor.shutdown(wait=True, cancel_futures=True)
+        for executor in executors:
+            executor.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_dask(
@@ -702,12 +790,14 @@ def scene_forward(task: dict[str, Any], seed: int) -> dict[str, Any]:
 
 
 __all__ = [
+    "GROUP_RUN",
     "SweepError",
     "SweepReport",
     "TaskFunction",
     "default_workers",
     "draw_numbers",
     "function_reference",
+    "grouped",
     "load_results",
     "resolve_function",
     "run_sweep",
