@@ -333,3 +333,51 @@ def test_cli_preset_and_docs_flags(tmp_path: Path) -> None:
     for bad, flag in bad_runs:
         run = subprocess.run(bad, env=env, timeout=300, capture_output=True, text=True)
         assert run.returncode == 2 and flag in run.stderr and "Traceback" not in run.stderr
+
+
+def test_a_kept_scene_plans_as_a_freshly_composed_one() -> None:
+    from prehension.reproduction.tasks import (
+        _scene_of,
+        cached_scene,
+        plan_measures,
+        planner_params,
+    )
+
+    base = {"x": 0.04, "y": 0.47, "diameter": 0.045}
+    tasks = [
+        {**base, "task_id": f"k{g}", "grain": g, "deadline": min(15, round(1 / g))}
+        for g in (0.05, 0.1, 0.05)
+    ]
+    kept = [cached_scene(t) for t in tasks]
+    assert kept[0] is kept[1] is kept[2]  # the tasks of one table share its scene
+    assert cached_scene({**base, "diameter": 0.05}) is not kept[0]
+
+    def planned(task: dict[str, Any], scene: Any) -> tuple[bytes, dict[str, Any]]:
+        plan = Planner(planner_params(task), rng=np.random.default_rng(7)).plan(scene)
+        measures = {k: v for k, v in plan_measures(plan).items() if k != "planning_s"}
+        traj = plan.trajectory
+        return traj.goal.tobytes() + traj.via.tobytes() + traj.start.tobytes(), measures
+
+    for task in tasks:
+        # The kept scene (planned in before, its checker's data reused) and a fresh one.
+        assert planned(task, kept[0]) == planned(task, _scene_of(task))
+    # The sweep's task function plans in the kept scene: the measures of a fresh one.
+    fresh = Planner(planner_params(tasks[1]), rng=np.random.default_rng(3)).plan(
+        _scene_of(tasks[1])
+    )
+    got, want = grasp_task(dict(tasks[1]), 3), plan_measures(fresh)
+    got.pop("planning_s"), want.pop("planning_s")
+    assert got == want
+
+
+def test_grasp_kinematics_are_the_trajectory_measures_overridden_by_the_summary() -> None:
+    from prehension.measures import kinematics_summary
+    from prehension.reproduction.fits import _jsonable
+    from prehension.reproduction.tasks import _kinematics, plan_task, trajectory_measures
+
+    for i, (x, d) in enumerate(((0.0, 0.03), (0.15, 0.06), (-0.12, 0.08))):
+        task = {"task_id": f"k{i}", "x": x, "y": 0.5, "diameter": d, "grain": 0.1, "deadline": 10}
+        traj = plan_task(task, i)[1].trajectory
+        full = {**trajectory_measures(traj), **kinematics_summary(traj)}
+        want = [(k, _jsonable(v)) for k, v in full.items()]
+        assert list(_kinematics(traj).items()) == want  # the same keys, in order, and values

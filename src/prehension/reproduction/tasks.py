@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any
 
@@ -10,6 +12,15 @@ from numpy.typing import NDArray
 
 from prehension.model import FINGER_JOINTS
 from prehension.reproduction.fits import _jsonable
+from prehension.sweep import grouped
+
+#: The task fields that make a grasp task's scene (:func:`_scene_of`).
+SCENE_FIELDS = ("x", "y", "diameter", "obstacles", "start")
+#: Scenes a worker process keeps for the next tasks on the same table (see
+#: :func:`scene_key`): a sweep runs the tasks of one scene one after another.
+_SCENE_CACHE_SIZE = 4
+_SCENES: OrderedDict[str, Any] = OrderedDict()
+_SCENES_LOCK = threading.Lock()
 
 
 def _scene_of(task: Mapping[str, Any]) -> Any:
@@ -26,6 +37,37 @@ def _scene_of(task: Mapping[str, Any]) -> Any:
         obstacles,
         start=None if start is None else np.asarray(start, dtype=np.float64),
     )
+
+
+def scene_key(task: Mapping[str, Any]) -> str:
+    """What makes a task's scene, as a string: tasks with equal keys are planned in equal
+    scenes (Table 2's grains share their objects), so a sweep runs them one after another
+    on one worker, which composes the scene once (:func:`prehension.sweep.grouped`)."""
+    from prehension.sweep import _dumps
+
+    return _dumps([task.get(k) for k in SCENE_FIELDS])
+
+
+def cached_scene(task: Mapping[str, Any]) -> Any:
+    """The task's scene (:func:`_scene_of`), composed once per process for the tasks of a
+    scene that follow one another (a few kept, the least recent dropped).
+
+    A composed scene is a value (its model is never changed after composing), so a plan in
+    the kept scene is the plan in a fresh one, bit for bit; only the composition and the
+    collision checker's model copies are saved.
+    """
+    key = scene_key(task)
+    with _SCENES_LOCK:
+        scene = _SCENES.get(key)
+        if scene is not None:
+            _SCENES.move_to_end(key)
+            return scene
+    scene = _scene_of(task)
+    with _SCENES_LOCK:
+        _SCENES[key] = scene
+        while len(_SCENES) > _SCENE_CACHE_SIZE:
+            _SCENES.popitem(last=False)
+    return scene
 
 
 def planner_params(task: Mapping[str, Any]) -> Any:
@@ -56,7 +98,7 @@ def plan_task(task: Mapping[str, Any], seed: int) -> tuple[Any, Any]:
     """Plan one task with a fresh planner seeded by ``seed``; ``(scene, plan)``."""
     from prehension.planner import Planner
 
-    scene = _scene_of(task)
+    scene = cached_scene(task)
     planner = Planner(planner_params(task), rng=np.random.default_rng(seed))
     return scene, planner.plan(scene)
 
@@ -96,6 +138,7 @@ def plan_measures(plan: Any, path_samples: int = 0) -> dict[str, Any]:
     return out
 
 
+@grouped(scene_key)
 def grasp_task(task: dict[str, Any], seed: int) -> dict[str, Any]:
     """Plan one grasp (and replay it in physics if ``task["physics"]``); its measures.
 
@@ -120,16 +163,48 @@ def grasp_task(task: dict[str, Any], seed: int) -> dict[str, Any]:
     return out
 
 
+#: The keys of :func:`trajectory_measures`, in order.
+_TRAJECTORY_KEYS = (
+    "max_aperture_cm",
+    "max_aperture_time_pct",
+    "final_aperture_cm",
+    "index_reverses",
+    "thumb_reverses",
+    "wrist_peak_speed_time_pct",
+    "wrist_acceleration_shorter_than_deceleration",
+)
+#: The one key of :func:`trajectory_measures` that ``measures.kinematics_summary`` lacks.
+_WRIST_KEY = "wrist_acceleration_shorter_than_deceleration"
+
+
 def _kinematics(traj: Any) -> dict[str, Any]:
-    """:func:`trajectory_measures`, overridden by ``measures.kinematics_summary`` if present."""
-    summary = trajectory_measures(traj)
-    try:
-        from prehension.measures import kinematics_summary
-    except ImportError:
-        pass
-    else:
-        summary.update(dict(kinematics_summary(traj)))
+    """:func:`trajectory_measures`, overridden by ``measures.kinematics_summary``: in the
+    former's key order, then the summary's further keys.
+
+    Only the one measure that the summary does not override is computed of the former (the
+    same numbers as computing them all and overriding them).
+    """
+    from prehension.measures import kinematics_summary
+
+    summary: dict[str, Any] = dict.fromkeys(_TRAJECTORY_KEYS)
+    summary[_WRIST_KEY] = _wrist_acceleration_shorter(traj)
+    summary.update(dict(kinematics_summary(traj)))
     return {k: _jsonable(v) for k, v in summary.items()}
+
+
+def _wrist_acceleration_shorter(traj: Any, n: int = 501) -> bool:
+    """Whether the wrist speed peaks before half the movement time (``n`` samples), as in
+    :func:`trajectory_measures`."""
+    from prehension.model import Arm
+
+    t, q = traj.sample(n)
+    wrist_speed = _wrist_speed(Arm.load().planar(q), t)
+    return bool(t[int(np.argmax(wrist_speed))] < 0.5 * t[-1])
+
+
+def _wrist_speed(pts: Any, t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The wrist's speed [m/s] along sampled planar points at times ``t`` [s]."""
+    return np.asarray(np.linalg.norm(np.gradient(pts.wrist, t, axis=0), axis=-1))
 
 
 def _physics(scene: Any, traj: Any) -> dict[str, Any]:
@@ -163,7 +238,7 @@ def trajectory_measures(traj: Any, n: int = 501) -> dict[str, Any]:
     t, q = traj.sample(n)
     pts: Any = arm.planar(q)
     aperture = np.linalg.norm(pts.index_pad - pts.thumb_pad, axis=-1)
-    wrist_speed = np.linalg.norm(np.gradient(pts.wrist, t, axis=0), axis=-1)
+    wrist_speed = _wrist_speed(pts, t)
     qd = traj.velocity(t)
     i_max = int(np.argmax(aperture))
     i_peak = int(np.argmax(wrist_speed))
