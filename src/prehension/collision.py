@@ -44,6 +44,7 @@ _MARGIN_PROBE = """<mujoco><worldbody>
 
 #: MuJoCo's kinematics and collision pass, looked up once.
 _kinematics, _collision = mujoco.mj_kinematics, mujoco.mj_collision
+_add_reduce = np.add.reduce
 
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
@@ -126,6 +127,10 @@ class CollisionChecker:
         self._arm_bodies = prep.arm_bodies
         self._arm_sites = prep.arm_sites
         self._moved = prep.moved
+        # (Each geom's joints whose turn moves it, as the bits of one integer.)
+        self._moved_bits = [
+            sum(1 << j for j in np.flatnonzero(col).tolist()) for col in prep.moved.T
+        ]
         self._reach = scene.arm.distal_reach
         self.calls = 0
         # The answers of clearance by their postures' bytes (MuJoCo's answer for a posture
@@ -133,7 +138,7 @@ class CollisionChecker:
         self._memo: dict[bytes, float] = {}
         self._last_displacement: tuple[bytes, float] = (b"", 0.0)
         # How far each joint's turn by a gradient's step may move any point, by step.
-        self._turn_reach: dict[float, NDArray[np.float64]] = {}
+        self._turn_reach: dict[float, list[float]] = {}
         # The chain's points (joints, tips, pads) at postures asked about by displacement.
         self._points: dict[bytes, NDArray[np.float64]] = {}
         # (Views of the scratch data's arrays, made once.)
@@ -251,19 +256,24 @@ class CollisionChecker:
         else:
             d = self._collide(q)
             self._held = self._contacts = key
-        # How far past the smallest distance each joint's turn may reach (9,).
+        # How far past the smallest distance each joint's turn may reach (9 floats).
         reach = self._turn_reach.get(eps)
         if reach is None:
-            reach = self._turn_reach[eps] = 2.0 * abs(eps) * self._reach + 1e-9
+            reach = self._turn_reach[eps] = (2.0 * abs(eps) * self._reach + 1e-9).tolist()
         if d.ncon:
             contact = d.contact
-            near = contact.dist
-            dist = min(near.tolist())
-            limit = reach + dist
-            geom = contact.geom
-            moved = self._moved[:, geom[:, 0]] | self._moved[:, geom[:, 1]]  # (9, ncon)
-            close = (moved & (near <= limit[:, None])).any(axis=1)
-            asked = np.flatnonzero(close | (limit >= self.margin)).tolist()
+            near = contact.dist.tolist()
+            dist = min(near)
+            # (Joint by joint in Python floats: the same sums and comparisons as over the
+            # arrays of every joint and contact, for less on a few contacts.)
+            bits = self._moved_bits
+            pairs = [(x, bits[a] | bits[b]) for x, (a, b) in zip(near, contact.geom.tolist())]
+            margin = self.margin
+            asked = []
+            for j, r in enumerate(reach):
+                limit = r + dist
+                if limit >= margin or any(x <= limit and m >> j & 1 for x, m in pairs):
+                    asked.append(j)
         else:
             dist = self.margin
             asked = list(range(len(q)))
@@ -298,7 +308,8 @@ class CollisionChecker:
         pb = self._chain_points(b, kb)
         diff = pb - self._chain_points(a, ka)
         diff *= diff
-        value = math.sqrt(max(diff.sum(axis=1).tolist()))
+        # (NumPy's own sum, without the method's Python layers: the same numbers.)
+        value = math.sqrt(max(_add_reduce(diff, 1).tolist()))
         self._last_displacement = (key, value)
         return value
 

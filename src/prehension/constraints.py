@@ -415,21 +415,27 @@ class Hierarchy:
         one is the answer; until then each candidate in order is asked and waits.
         """
         level = self.constraints[i]
-        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
+        # (The keys as Python floats, row by row: the same numbers, compared the same way,
+        # for less than NumPy's per-element calls.)
+        rows, ties, kept = opt.tolist(), tk.tolist(), keep.tolist()
+        waiting: list[tuple[tuple[float, ...], int]] = [((*rows[r], ties[r]), r)]
         for r in order:
-            key = (*opt[r].tolist(), float(tk[r]))
+            key = (*rows[r], ties[r])
             if waiting[0][0] < key:
                 break
             if bound is not None and key >= bound:
                 return None
-            j = int(keep[r])
-            values[j, i] = opt[r, i] = level.evaluate_at(p, j)
+            j = kept[r]
+            value = level.evaluate_at(p, j)
+            values[j, i] = value
+            row = rows[r]
+            row[i] = float(values[j, i])
             self.expensive_calls += 1
-            heapq.heappush(waiting, ((*opt[r].tolist(), float(tk[r])), r))
+            heapq.heappush(waiting, ((*row, ties[r]), r))
         key, r = waiting[0]
         if bound is not None and key >= bound:
             return None
-        j = int(keep[r])
+        j = kept[r]
         full = values[j]
         return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
 

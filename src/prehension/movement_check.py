@@ -253,13 +253,16 @@ class MovementClear(Requirement):
             return known_outside
         # The moment that failed last, then the rest coarse to fine (:attr:`order`).
         killer = self.killer
-        offset = via - self.start
         value = known.get(killer)
-        if value is None:
-            value = known[killer] = self._moment_shortfall(via, offset, killer)
-        if value:
+        if value:  # (known to fail there: no moment to compute)
             self.moments_checked += 1
             return value
+        offset = via - self.start
+        if value is None:
+            value = known[killer] = self._moment_shortfall(via, offset, killer)
+            if value:
+                self.moments_checked += 1
+                return value
         n = 1
         for i in self._order_list:
             if i == killer:
@@ -346,6 +349,9 @@ class MovementClear(Requirement):
         key = via.tobytes()
         if batch[1][index].tobytes() != key:  # (a changed row, or only a zero's sign)
             return self.violation(via, key=key)
+        known = self._known.get(key)
+        if known is not None and -1 in known:  # (its range verdict known: not asked again)
+            return self.violation(via, None, key)
         if batch[2][index]:
             return self.violation(via, 0.0, key)
         beyond = batch[4][batch[3][index]]

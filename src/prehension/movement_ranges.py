@@ -58,6 +58,16 @@ class RangeBound:
         self.block_high = np.ascontiguousarray(main.max(axis=1).T)
         self.block_low = np.ascontiguousarray(main.min(axis=1).T)
         self.block_bump = weights[pad].reshape(blocks, RANGE_BLOCK).max(axis=1)
+        # (Each joint's extremes and limits as Python floats, for one via: :meth:`outside`.)
+        self._joints = tuple(
+            zip(
+                range(len(lower)),
+                self.main_high.tolist(),
+                self.main_low.tolist(),
+                np.asarray(upper, dtype=np.float64).tolist(),
+                np.asarray(lower, dtype=np.float64).tolist(),
+            )
+        )
 
     def batch(
         self, offset: NDArray[np.float64]
@@ -145,6 +155,25 @@ class RangeBound:
         # from the main part's extremes and the largest via weight, keep clear of the limits
         # by more than rounding, over all moments or block by block; only otherwise are the
         # moments examined, of the joints that may pass a limit (:meth:`beyond`).
+        # (Both bounds joint by joint in Python floats for this one via: elementwise the
+        # same numbers as :meth:`batch`'s and :meth:`blockwise_inside`'s arrays.)
+        bump = self.bump_high
+        values = offset.tolist()
+        for (j, main_high, main_low, upper, lower), x in zip(self._joints, values):
+            if x != x:  # (not a number: the arrays' way, which carries it along)
+                return self._outside_arrays(offset)
+            pos, neg = (x, 0.0) if x > 0.0 else (0.0, x)
+            if max(main_high + pos * bump - upper, lower - (main_low + neg * bump)) > _SURE:
+                # The same bound block by block, for this joint.
+                high = float((self.block_high[j] + pos * self.block_bump).max())
+                low = float((self.block_low[j] + neg * self.block_bump).min())
+                if max(high - upper, lower - low) > _SURE:
+                    outside = self.beyond(offset[None, :])[0]
+                    return self.carried(outside) if outside.max() > 1e-9 else 0.0
+        return 0.0
+
+    def _outside_arrays(self, offset: NDArray[np.float64]) -> float:
+        """:meth:`outside` by the arrays of :meth:`blockwise_inside` and :meth:`beyond`."""
         high = self.main_high + np.maximum(offset, 0.0) * self.bump_high
         low = self.main_low + np.minimum(offset, 0.0) * self.bump_high
         if (

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from prehension import lattice
 from prehension.constraints import Choice, Hierarchy
+from prehension.shell_walk import select_in_turn, walks_in_turn
 
 #: Coupled pairs of joints (indices in Table 1 order): index proximal+distal, thumb
 #: proximal+distal.
@@ -351,8 +352,9 @@ def diffuse(
     evaluated += len(joined)
     ends = np.cumsum(sizes)
     parts = lattice.parts(joined, sizes)
-    decided, choice = False, None
+    decided, choice, joinable = False, None, False
     if len(joined) and hierarchy.joinable(parts, joined):
+        joinable = True
         if not any(c.stateful for c in hierarchy.constraints):
             choice = hierarchy.select(joined, rng, bound=best.key, ties=ties)
             decided = True
@@ -369,7 +371,11 @@ def diffuse(
             local = choice.index - (int(ends[b - 1]) if b else 0)
             best = Choice(local, choice.posture, choice.values, choice.key, choice.acceptable)
             found = b + 1
-    if not decided:
+    if not decided and joinable and walks_in_turn(hierarchy):
+        # (The same selections shell by shell, walked directly: :mod:`prehension.shell_walk`.)
+        best, k = select_in_turn(hierarchy, joined, parts, ties, best, rng)
+        found = k or found
+    elif not decided:
         for k, (cands, m, e) in enumerate(zip(parts, sizes, ends.tolist()), start=1):
             if m:
                 better = hierarchy.select(cands, rng, bound=best.key, ties=ties[e - m : e])

@@ -115,6 +115,9 @@ def repelled_via(
             break
         i = clear.killer
         q = clear.moment(via, i)
+        # (The clearance this moment needs first, while MuJoCo's data still holds the
+        # moment's kinematics from the check: the same number, one kinematics pass fewer.)
+        need = clear.exact_clearance(clear.moment(via, i - 1), q) + 0.001
         if clear.grip:
             distance = clear._distance
             dist = distance(q)
@@ -129,8 +132,12 @@ def repelled_via(
         weight = float(clear.via[i])
         if norm2 < 1e-12 or weight < 1e-3:
             break
-        need = clear.exact_clearance(clear.moment(via, i - 1), q) + 0.001
         step = (need - dist) * grad / norm2 / weight
         # (np.clip's numbers, from the two elementwise bounds: cheaper for one posture.)
-        via = np.minimum(np.maximum(via + np.minimum(np.maximum(step, -0.3), 0.3), lower), upper)
+        pushed = np.minimum(np.maximum(via + np.minimum(np.maximum(step, -0.3), 0.3), lower), upper)
+        if pushed.tobytes() == via.tobytes():
+            # Pushed nowhere: each further round would ask about the same via from the same
+            # failing moment and push it nowhere again.
+            break
+        via = pushed
     return via
