@@ -415,27 +415,25 @@ class Hierarchy:
         one is the answer; until then each candidate in order is asked and waits.
         """
         level = self.constraints[i]
-        # (The keys as Python floats, row by row: the same numbers, compared the same way,
-        # for less than NumPy's per-element calls.)
-        rows, ties, kept = opt.tolist(), tk.tolist(), keep.tolist()
-        waiting: list[tuple[tuple[float, ...], int]] = [((*rows[r], ties[r]), r)]
+        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
         for r in order:
-            key = (*rows[r], ties[r])
+            # (The row's key read once as floats, and its new value set in the floats: the
+            # same numbers as reading the row again.)
+            row, tie = opt[r].tolist(), float(tk[r])
+            key = (*row, tie)
             if waiting[0][0] < key:
                 break
             if bound is not None and key >= bound:
                 return None
-            j = kept[r]
-            value = level.evaluate_at(p, j)
-            values[j, i] = value
-            row = rows[r]
+            j = int(keep[r])
+            values[j, i] = opt[r, i] = level.evaluate_at(p, j)
             row[i] = float(values[j, i])
             self.expensive_calls += 1
-            heapq.heappush(waiting, ((*row, ties[r]), r))
+            heapq.heappush(waiting, ((*row, tie), r))
         key, r = waiting[0]
         if bound is not None and key >= bound:
             return None
-        j = kept[r]
+        j = int(keep[r])
         full = values[j]
         return Choice(j, p[j].copy(), full.copy(), key, self.acceptable(full))
 
