@@ -20,12 +20,14 @@ from numpy.typing import NDArray
 from prehension import lattice
 from prehension.model import Arm, varying_joints
 
-#: Batches at least this large share their pads between levels (:func:`batch_pads`).
-_MEMO_ROWS = 32
+#: Batches at least this large share their pads between levels (:func:`batch_pads`): every
+#: batch (a chunk of hand re-choice's candidates, a lone candidate judged again, is judged by
+#: two pads levels too; a copy and a comparison cost far less than its pads).
+_MEMO_ROWS = 1
 
 
 class _PadsMemo:
-    """The pads of the last large batch: a shell's candidates are judged by two levels that
+    """The pads of the last batch: a shell's candidates are judged by two levels that
     both need them (the aperture and the object's placement between the pads)."""
 
     def __init__(self) -> None:

@@ -105,22 +105,26 @@ def other_hands(
         return not len(out) or float(np.abs(taken - q[fj]).max(axis=1).min()) >= spacing
 
     digits = refined[:, fj]
+    # (Which rows an earlier round saw miss surely, every row at once.)
+    sure = None if memo is None or not memo.misses else _sure_misses(memo, pool, digits, aperture)
     for at in range(0, len(order), max(1, chunk)):
         block = order[at : at + chunk]
         if len(out):  # (the chunk's rows against every taken hand at once: the same answers)
             apart = np.abs(taken[None, :, :] - digits[block][:, None, :]).max(axis=2).min(axis=1)
             block = block[apart >= spacing]
-        rows = [int(i) for i in block]
+        rows = block.tolist()
         if not rows:
             continue
         keys = [refined[i].tobytes() for i in rows] if verdicts is not None else []
         fresh = rows if verdicts is None else [i for i, k in zip(rows, keys) if k not in verdicts]
-        if memo is not None and memo.misses:
-            fresh = [i for i in fresh if not _sure_miss(memo, pool[i], refined[i], aperture)]
-        judged = dict(zip(fresh, hand.evaluate_all(refined[fresh]))) if fresh else {}
-        if memo is not None:
-            for i, values in judged.items():
-                if _misses_surely(hand, values):
+        if sure is not None:
+            fresh = [i for i in fresh if not sure[i]]
+        judged: dict[int, bool] = {}
+        if fresh:
+            values = hand.evaluate_all(refined[fresh])
+            judged = dict(zip(fresh, _maybe_acceptable_rows(hand, values).tolist()))
+            if memo is not None:
+                for i in np.asarray(fresh)[_misses_surely_rows(hand, values)].tolist():
                     memo.misses[(pool[i, fj].tobytes(), float(aperture))] = refined[i, fj]
         grown = False  # whether a hand was taken since the chunk's rows were spaced
         for n, i in enumerate(rows):
@@ -128,9 +132,7 @@ def other_hands(
             if grown and not spaced(q):
                 continue
             if i in judged:
-                ok = _maybe_acceptable(hand, judged[i]) and hand.acceptable(
-                    hand.evaluate_all(q[None, :])[0]
-                )
+                ok = judged[i] and hand.acceptable(hand.evaluate_all(q[None, :])[0])
                 if verdicts is not None:
                     verdicts[keys[n]] = ok
             else:  # judged before, or a sure miss of an earlier round's
@@ -149,33 +151,49 @@ def other_hands(
 _NEAR_MISS = 1e-9
 
 
-def _misses_surely(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
-    """Whether ``values`` (one candidate's) miss some requirement by more than
-    :data:`~prehension.grasp_family.SURE_MISS`: a requirement a miss that much smaller
-    would still fail."""
-    return any(
-        c.kind == "requirement" and not bool(c.satisfied(np.asarray(val - SURE_MISS)))
-        for c, val in zip(hierarchy.constraints, values)
-    )
+def _misses_surely_rows(hierarchy: Hierarchy, values: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether each row of ``values`` (candidates', (n, levels)) misses some requirement by
+    more than :data:`~prehension.grasp_family.SURE_MISS`: a requirement a miss that much
+    smaller would still fail."""
+    out = np.zeros(len(values), dtype=bool)
+    for k, c in enumerate(hierarchy.constraints):
+        if c.kind == "requirement":
+            out |= ~np.asarray(c.satisfied(np.asarray(values[:, k] - SURE_MISS)), dtype=bool)
+    return out
 
 
-def _sure_miss(
-    memo: HandMemo, row: NDArray[np.float64], refined: NDArray[np.float64], aperture: float
-) -> bool:
-    """Whether an earlier round refined the stored digits of ``row`` (the pool's row) to
-    within :data:`SAME_HAND` of ``refined`` and saw that hand miss surely."""
+def _sure_misses(
+    memo: HandMemo, pool: NDArray[np.float64], digits: NDArray[np.float64], aperture: float
+) -> NDArray[np.bool_]:
+    """Whether an earlier round refined the stored digits of each row of ``pool`` to within
+    :data:`SAME_HAND` of ``digits`` (the row's refined digits now) and saw that hand miss
+    surely, shape (n,)."""
     fj = list(FINGER_JOINTS)
-    before = memo.misses.get((row[fj].tobytes(), float(aperture)))
-    return before is not None and float(np.abs(before - refined[fj]).max()) <= SAME_HAND
+    stored = pool[:, fj]
+    sure = np.zeros(len(pool), dtype=bool)
+    rows, before = [], []
+    for i in range(len(pool)):
+        seen = memo.misses.get((stored[i].tobytes(), float(aperture)))
+        if seen is not None:
+            rows.append(i)
+            before.append(seen)
+    if rows:
+        apart = np.abs(np.asarray(before) - digits[rows]).max(axis=1)
+        sure[rows] = apart <= SAME_HAND
+    return sure
 
 
-def _maybe_acceptable(hierarchy: Hierarchy, values: NDArray[np.float64]) -> bool:
-    """Whether ``values`` (one candidate's, judged within a batch) meet every requirement
-    or miss each one they miss by less than :data:`_NEAR_MISS`."""
-    return all(
-        bool(c.satisfied(np.asarray(val))) or (c.kind == "requirement" and val < _NEAR_MISS)
-        for c, val in zip(hierarchy.constraints, values)
-    )
+def _maybe_acceptable_rows(hierarchy: Hierarchy, values: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether each row of ``values`` (candidates', judged within a batch, (n, levels))
+    meets every requirement or misses each one it misses by less than :data:`_NEAR_MISS`."""
+    out = np.ones(len(values), dtype=bool)
+    for k, c in enumerate(hierarchy.constraints):
+        col = values[:, k]
+        met = np.asarray(c.satisfied(np.asarray(col)), dtype=bool)
+        if c.kind == "requirement":
+            met = met | (col < _NEAR_MISS)
+        out &= met
+    return out
 
 
 def refine_arm(
