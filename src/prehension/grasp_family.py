@@ -45,6 +45,25 @@ def arm_family(
     return _sampled(arm, goal, centre, span, step)[0]
 
 
+class _Frame:
+    """What every sampling of the family around ``goal`` shares, drawn once: the hand
+    angle [rad], the grasp point in the hand's frame [m], the two link lengths [m] and the
+    pad line's angle [rad] (each as :func:`_sampled` and :func:`_aligned` draw them)."""
+
+    def __init__(self, arm: Arm, goal: NDArray[np.float64]) -> None:
+        pts = arm.planar(goal)
+        self.phi0 = float(pts.hand_angle)
+        c, s_ = np.cos(self.phi0), np.sin(self.phi0)
+        # (The pads of the lone posture once: Arm.grasp_point's midpoint, _aligned's line.)
+        index, thumb = arm.pads(goal[None, :])
+        mid = 0.5 * (index + thumb)
+        rel = np.stack((mid.real, mid.imag), axis=-1)[0] - pts.wrist
+        self.in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
+        self.l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
+        self.l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
+        self.line = float(np.angle(thumb[0] - index[0]))
+
+
 def _sampled(
     arm: Arm,
     goal: NDArray[np.float64],
@@ -52,28 +71,27 @@ def _sampled(
     span: float,
     step: float,
     near: GraspOnTarget | None = None,
+    frame: _Frame | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """:func:`arm_family`, and each member's hand angle in steps from ``goal``'s (n,).
 
     ``near``: sample only the hand angles at which the pad line could lie along its grasp
-    axis (:func:`_aligned`); each sampled member as in the whole family, bit for bit."""
-    pts = arm.planar(goal)
-    phi0 = float(pts.hand_angle)
-    c, s_ = np.cos(phi0), np.sin(phi0)
-    rel = arm.grasp_point(goal) - pts.wrist
-    in_hand = np.array([c * rel[0] + s_ * rel[1], -s_ * rel[0] + c * rel[1]])
+    axis (:func:`_aligned`); each sampled member as in the whole family, bit for bit.
+    ``frame``: ``_Frame(arm, goal)`` where already drawn."""
+    if frame is None:
+        frame = _Frame(arm, goal)
+    phi0, in_hand = frame.phi0, frame.in_hand
     offsets = np.arange(-span, span + step / 2, step)
     steps = np.rint(offsets / step).astype(np.int64)
     if near is not None:
-        keep = _aligned(arm, goal, offsets, near)
+        keep = _aligned(frame, offsets, near)
         offsets, steps = offsets[keep], steps[keep]
     phi = phi0 + offsets
     cp, sp = np.cos(phi), np.sin(phi)
     wrist = centre[None, :] - np.stack(
         (cp * in_hand[0] - sp * in_hand[1], sp * in_hand[0] + cp * in_hand[1]), axis=1
     )
-    l1 = float(np.linalg.norm(pts.elbow - pts.shoulder))
-    l2 = float(np.linalg.norm(pts.wrist - pts.elbow))
+    l1, l2 = frame.l1, frame.l2
     d = wrist - arm.shoulder_xy
     cos_e = ((d**2).sum(axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
     ok = np.abs(cos_e) <= 1.0
@@ -95,18 +113,16 @@ ALIGN_SLACK = 1e-6
 
 
 def _aligned(
-    arm: Arm, goal: NDArray[np.float64], offsets: NDArray[np.float64], on_target: GraspOnTarget
+    frame: _Frame, offsets: NDArray[np.float64], on_target: GraspOnTarget
 ) -> NDArray[np.bool_]:
-    """The hand-angle offsets from ``goal``'s [rad] at which a member's pad line could lie
-    along ``on_target``'s grasp axis: those whose angle off it, weighed at the lever, is
-    within the tolerance and :data:`ALIGN_SLACK` (the member's pad line is ``goal``'s
-    turned by the offset; its grasp point's miss only adds to constraint 5's)."""
+    """The hand-angle offsets from ``goal``'s [rad] (``frame``'s) at which a member's pad
+    line could lie along ``on_target``'s grasp axis: those whose angle off it, weighed at
+    the lever, is within the tolerance and :data:`ALIGN_SLACK` (the member's pad line is
+    ``goal``'s turned by the offset; its grasp point's miss only adds to constraint 5's)."""
     direction = on_target.direction
     if direction is None:  # a round object: every hand angle
         return np.ones(len(offsets), dtype=bool)
-    index, thumb = arm.pads(goal[None, :])
-    line = float(np.angle(thumb[0] - index[0]))
-    off = np.abs((line + offsets - direction + np.pi / 2) % np.pi - np.pi / 2)
+    off = np.abs((frame.line + offsets - direction + np.pi / 2) % np.pi - np.pi / 2)
     return np.asarray(on_target.lever * off <= on_target.tolerance + ALIGN_SLACK)
 
 
@@ -117,6 +133,7 @@ def _members(
     span: float,
     step: float,
     on_target: GraspOnTarget | None,
+    frame: _Frame | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """:func:`on_axis` of :func:`_sampled` (the members and their steps), bit for bit.
 
@@ -124,13 +141,15 @@ def _members(
     those members are then computed as within the whole family when the shoulder, elbow
     and wrist each vary among them, as they vary in the whole family (:meth:`Arm.pads`),
     and else the whole family is sampled."""
+    if frame is None:
+        frame = _Frame(arm, goal)
     if on_target is None or on_target.direction is None:
-        return _sampled(arm, goal, centre, span, step)
-    family, steps = _sampled(arm, goal, centre, span, step, near=on_target)
+        return _sampled(arm, goal, centre, span, step, frame=frame)
+    family, steps = _sampled(arm, goal, centre, span, step, near=on_target, frame=frame)
     if not len(family):  # no member near the axis: none on it
         return family, steps
     if len(family) < 2 or not bool((family[:, :3] != family[0, :3]).any(axis=0).all()):
-        family, steps = _sampled(arm, goal, centre, span, step)
+        family, steps = _sampled(arm, goal, centre, span, step, frame=frame)
     keep = _on_axis(family, on_target)
     return family[keep], steps[keep]
 
@@ -172,11 +191,14 @@ class Members:
         clear: constraint 4, the body clear at the goal.
         on_target: constraint 5, whose grasp axis the pad line must lie along.
         span: the hand angles sampled around ``goal``'s [rad].
+        frame: what the samplings around ``goal`` share, where another family around it
+            drew it (:attr:`frame`).
 
     Attributes:
         postures: the members, shape (n, 9).
         steps: each member's hand angle in steps of :data:`STEP` from ``goal``'s, (n,).
         costs: each member's travel cost, (n,).
+        frame: what every sampling of the family around ``goal`` shares.
     """
 
     def __init__(
@@ -188,8 +210,10 @@ class Members:
         clear: BodyClear,
         on_target: GraspOnTarget | None = None,
         span: float = np.radians(90.0),
+        frame: _Frame | None = None,
     ) -> None:
-        self.postures, self.steps = _members(arm, goal, centre, span, STEP, on_target)
+        self.frame = _Frame(arm, goal) if frame is None else frame
+        self.postures, self.steps = _members(arm, goal, centre, span, STEP, on_target, self.frame)
         self.costs = cost.evaluate(self.postures) if len(self.postures) else np.zeros(0)
         self._clear = clear
         self._misses: dict[int, float] = {}

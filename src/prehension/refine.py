@@ -233,7 +233,7 @@ def refine_arm_widening(
     found = near.cheapest_clear()
     if found is not None:
         return found
-    circle = Members(arm, goal, centre, cost, clear, on_target, np.pi)
+    circle = Members(arm, goal, centre, cost, clear, on_target, np.pi, frame=near.frame)
     return circle.cheapest_clear(known=near.misses_by_step())
 
 
