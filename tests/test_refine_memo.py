@@ -276,3 +276,32 @@ def test_hand_memo_gives_a_later_round_the_same_hands_without_asking_again(scene
                     first = kept
                     taken += len(kept)
     assert taken > 0 and whole > 0
+
+
+def test_family_frame_is_the_goal_s_own_kinematics_bit_for_bit() -> None:
+    """The frame an arm family's samplings share (drawn once from the goal's pads) holds
+    the values of the goal's planar kinematics and grasp point, bit for bit, and a family
+    sampled with another family's frame is the family sampled alone."""
+    from prehension.grasp_family import STEP, _Frame, _sampled
+
+    arm = Arm.load()
+    rng = np.random.default_rng(7)
+    for _ in range(30):
+        goal = rng.uniform(arm.lower, arm.upper)
+        frame = _Frame(arm, goal)
+        pts = arm.planar(goal)
+        phi0 = float(pts.hand_angle)
+        rel = arm.grasp_point(goal) - pts.wrist
+        c, s = np.cos(phi0), np.sin(phi0)
+        in_hand = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
+        index, thumb = arm.pads(goal[None, :])
+        assert frame.phi0 == phi0
+        assert frame.in_hand.tobytes() == in_hand.tobytes()
+        assert frame.l1 == float(np.linalg.norm(pts.elbow - pts.shoulder))
+        assert frame.l2 == float(np.linalg.norm(pts.wrist - pts.elbow))
+        assert frame.line == float(np.angle(thumb[0] - index[0]))
+        centre = arm.grasp_point(goal) + rng.normal(0.0, 0.02, 2)
+        alone = _sampled(arm, goal, centre, np.pi, STEP)
+        shared = _sampled(arm, goal, centre, np.pi, STEP, frame=frame)
+        assert alone[0].tobytes() == shared[0].tobytes()
+        assert np.array_equal(alone[1], shared[1])
