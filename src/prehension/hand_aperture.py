@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.model import FINGER_JOINTS, Arm, varying_joints
+from prehension.model import FINGER_JOINTS, Arm
 
 
 def refine_hand(
@@ -62,6 +62,8 @@ def refine_hands(
     """
     q = np.array(postures, dtype=np.float64, copy=True)
     n = len(q)
+    if not n:
+        return q, np.zeros(0, dtype=bool)
     fj = list(FINGER_JOINTS)
     columns = np.asarray(fj)
     lo, hi = arm.lower[fj], arm.upper[fj]
@@ -70,7 +72,7 @@ def refine_hands(
     varying: NDArray[np.bool_] | None = None
     moved_since = False  # whether the rows of ``active`` moved after their last aperture
     for _ in range(10):
-        now = varying_joints(q)
+        now = _varying(q)
         if varying is None or not np.array_equal(now, varying):
             # (The batch's joints that vary changed: every row's value again, as the whole
             # batch's would be.)
@@ -92,9 +94,12 @@ def refine_hands(
         qa, apa = q[active], ap[active]
         err = aperture - apa
         grad = np.empty((len(active), len(fj)))
+        # (Whether each digit column still varies once moved by 1e-6, every column at once.)
+        shifted = q[:, fj] + 1e-6
+        still = (shifted != shifted[0]).any(axis=0).tolist()
         for c, j in enumerate(fj):
             moved = now.copy()
-            moved[j] = bool(np.any(q[:, j] + 1e-6 != q[0, j] + 1e-6))
+            moved[j] = still[c]
             if moved[j] == now[j]:  # (the rows' joint j moved by 1e-6, as dq[:, j] += 1e-6)
                 grad[:, c] = (chains.aperture_moved(j, qa[:, j] + 1e-6) - apa) / 1e-6
             else:  # (the step makes a joint's column equal: its value as the batch's)
@@ -104,9 +109,7 @@ def refine_hands(
         step = grad * (err / np.maximum((grad * grad).sum(axis=1), 1e-12))[:, None]
         q[np.ix_(active, columns)] = np.clip(qa[:, fj] + step, lo, hi)
         moved_since = True
-    if not n:
-        return q, np.zeros(0, dtype=bool)
-    final = varying_joints(q)
+    final = _varying(q)
     if varying is None or not np.array_equal(final, varying):
         return q, np.abs(aperture - arm.aperture(q)) <= 1e-4
     # (Each row's last aperture was drawn with the batch's varying joints: its value in the
@@ -114,6 +117,11 @@ def refine_hands(
     if moved_since:
         ap[active] = _Chains(arm, q[active], final).apertures()
     return q, np.abs(aperture - ap) <= 1e-4
+
+
+def _varying(q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """:func:`~prehension.model.varying_joints` of a batch of one's own (no lattice's)."""
+    return np.asarray((q != q[0]).any(axis=0))
 
 
 def _apertures(
