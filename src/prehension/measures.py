@@ -24,6 +24,7 @@ from prehension import validation as v
 from prehension.errors import InvalidInputError
 from prehension.model import INDEX_PAD_SITE, JOINT_NAMES, THUMB_PAD_SITE, WRIST_SITE, Arm
 from prehension.movement import Trajectory
+from prehension.peaks import prominent_peaks
 from prehension.record import CLOSE, REACH, TRANSPORT, Record
 
 #: A joint velocity counts towards a reversal only where ``|v|`` exceeds this fraction of the
@@ -205,13 +206,10 @@ def low_velocity_phase(k: Kinematics) -> LowVelocityPhase:
     peak = float(s.max())
     if peak <= 0:
         return LowVelocityPhase(False)
-    # (SciPy's signal package takes over a second to import: only where a phase is asked.)
-    from scipy.signal import find_peaks
-
-    # Pad with zeros so that peaks at the ends have a defined prominence.
+    # Pad with zeros so that peaks at the ends have a defined prominence.  (SciPy's
+    # ``find_peaks``, in NumPy: :mod:`prehension.peaks`.)
     padded = np.concatenate(([0.0], s, [0.0]))
-    peaks, _ = find_peaks(padded, prominence=LOW_VELOCITY_PROMINENCE * peak)
-    peaks = peaks - 1
+    peaks = prominent_peaks(padded, LOW_VELOCITY_PROMINENCE * peak) - 1
     if len(peaks) < 2:
         return LowVelocityPhase(False)
     p1, p2 = int(peaks[0]), int(peaks[1])

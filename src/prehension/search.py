@@ -208,25 +208,34 @@ def draw_shells(
     fixed = column == len(groups)
     if reachable and fixed.any():  # joints that do not move keep the centre's angle
         reachable = bool((first[fixed] <= 0).all() and (last[fixed] >= 0).all())
-    lo = [int(first[g].max()) for g in groups]
-    hi = [int(last[g].min()) for g in groups]
+    # Each search dimension's offsets within every limit, [lo, hi]; a shell's rows are
+    # tested only where a limit cuts it (lo > -k or hi < k), a small shell's across every
+    # dimension at once when several are cut (the same rows: the others' offsets lie in
+    # [-k, k]).
+    dims = len(groups)
+    lo_list = [int(first[g].max()) for g in groups]
+    hi_list = [int(last[g].min()) for g in groups]
+    lo, hi = np.array(lo_list, dtype=np.int64), np.array(hi_list, dtype=np.int64)
+    lo_max, hi_min = max(lo_list), min(hi_list)
     drawn, sizes, ties = [], [], []
     for k in range(1, deadline + 1):
         if in_range:
             offsets = in_range_offsets(k, low, high, budget, rng)
         else:
-            offsets = shell_offsets(k, len(groups), budget, rng)
+            offsets = shell_offsets(k, dims, budget, rng)
         if not reachable:
             offsets = offsets[:0]
-        else:  # the rows within every limit (only the dimensions a limit cuts are tested)
-            keep = None
-            for d in range(len(groups)):
-                if lo[d] > -k or hi[d] < k:
+        elif lo_max > -k or hi_min < k:  # the rows within every limit
+            cut = [d for d in range(dims) if lo_list[d] > -k or hi_list[d] < k]
+            if len(cut) > 2 and len(offsets) <= 256:
+                keep = ((offsets >= lo) & (offsets <= hi)).all(axis=1)
+            else:
+                keep = None
+                for d in cut:
                     col = offsets[:, d]
-                    ok = (col >= lo[d]) & (col <= hi[d])
+                    ok = (col >= lo_list[d]) & (col <= hi_list[d])
                     keep = ok if keep is None else keep & ok
-            if keep is not None:
-                offsets = offsets[keep]
+            offsets = offsets[keep]
         if len(offsets):
             drawn.append(offsets)
             ties.append(rng.random(len(offsets)))
@@ -236,7 +245,7 @@ def draw_shells(
     # Each joint's column gathered from its row of the table (a joint outside every group
     # takes its offset-0 entry), then the postures row by row.
     # (Each shell's offsets shifted into the table's columns, dimension by dimension.)
-    steps = np.empty((len(groups), sum(sizes)), dtype=np.int64)  # (dims, m)
+    steps = np.empty((dims, sum(sizes)), dtype=np.int64)  # (dims, m)
     begin = 0
     for offsets in drawn:
         end = begin + len(offsets)
