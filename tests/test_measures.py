@@ -142,6 +142,30 @@ def test_kinematics_summary_is_json(arm: Arm) -> None:
     assert s["shoulder_elbow_length_ratio"] == pytest.approx(1.0)
 
 
+def test_summary_and_reversals_are_the_single_measures(arm: Arm) -> None:
+    """:func:`kinematics_summary` (the wrist speed once for its three measures) and
+    :func:`joint_reversals` (every joint at once) give the numbers of the single measures,
+    on random movements with vias and on joints that keep still."""
+    rng = np.random.default_rng(4)
+    for i in range(12):
+        start, goal = rng.uniform(arm.lower, arm.upper, (2, 9))
+        if i % 3 == 0:
+            goal[[2, 5]] = start[[2, 5]]  # some joints keep still
+        via = rng.uniform(arm.lower, arm.upper) if i % 2 else start
+        traj = Trajectory(start, goal, via, float(rng.uniform(50.0, 150.0)))
+        k = ms.kinematics(traj, arm=arm)
+        s = ms.kinematics_summary(k)
+        low = ms.low_velocity_phase(k)
+        assert (s["wrist_peak_speed_m_s"], s["wrist_peak_speed_time_pct"]) == (
+            ms.wrist_peak_speed(k)
+        )
+        assert (s["acceleration_s"], s["deceleration_s"]) == ms.acceleration_deceleration(k)
+        assert s["low_velocity_phase"] == low.present
+        assert s["low_velocity_onset_pct"] == (low.onset_pct if low.present else None)
+        want = {name: ms.reverses(k.qvel[:, j]) for j, name in enumerate(JOINT_NAMES)}
+        assert ms.joint_reversals(k) == want == s["reverses"]
+
+
 def test_bad_input() -> None:
     with pytest.raises(InvalidInputError, match="qpos"):
         ms.Kinematics(

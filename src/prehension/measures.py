@@ -202,7 +202,11 @@ class LowVelocityPhase:
 def low_velocity_phase(k: Kinematics) -> LowVelocityPhase:
     """Presence and onset of a low-velocity phase of the wrist speed (see
     :class:`LowVelocityPhase` for the definition)."""
-    s = wrist_speed(k)
+    return _low_velocity_phase(k, wrist_speed(k))
+
+
+def _low_velocity_phase(k: Kinematics, s: NDArray[np.float64]) -> LowVelocityPhase:
+    """:func:`low_velocity_phase` of ``k`` with its wrist speed ``s`` (:func:`wrist_speed`)."""
     peak = float(s.max())
     if peak <= 0:
         return LowVelocityPhase(False)
@@ -243,7 +247,11 @@ def reverses(velocity: NDArray[np.float64]) -> bool:
 
 def joint_reversals(k: Kinematics) -> dict[str, bool]:
     """For each joint (by name), whether its angular velocity reverses (:func:`reverses`)."""
-    return {name: reverses(k.qvel[:, i]) for i, name in enumerate(JOINT_NAMES)}
+    # (Every joint at once: the same maxima, products and comparisons as joint by joint.)
+    vel = np.asarray(k.qvel, dtype=np.float64)
+    eps = np.maximum(REVERSAL_FRACTION * np.max(np.abs(vel), axis=0, initial=0.0), REVERSAL_FLOOR)
+    rev = np.any(vel > eps, axis=0) & np.any(vel < -eps, axis=0)
+    return dict(zip(JOINT_NAMES, rev.tolist()))
 
 
 def joint_path_curvature(k: Kinematics, joints: tuple[int, int] = (0, 1)) -> tuple[float, float]:
@@ -368,9 +376,12 @@ def kinematics_summary(
     """
     k = kinematics(source, n=n, arm=arm)
     amax, amax_pct = max_aperture(k)
-    vmax, vmax_pct = wrist_peak_speed(k)
-    acc, dec = acceleration_deceleration(k)
-    low = low_velocity_phase(k)
+    # (The wrist speed once for its three measures, as each computes it.)
+    speed = wrist_speed(k)
+    i_peak = int(np.argmax(speed))
+    vmax, vmax_pct = float(speed[i_peak]), k.percent(float(k.time[i_peak]))
+    acc, dec = float(k.time[i_peak] - k.time[0]), float(k.time[-1] - k.time[i_peak])
+    low = _low_velocity_phase(k, speed)
     rev = joint_reversals(k)
     dev, ratio = joint_path_curvature(k)
     return {
