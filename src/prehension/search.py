@@ -213,8 +213,9 @@ def draw_shells(
     # dimension at once when several are cut (the same rows: the others' offsets lie in
     # [-k, k]).
     dims = len(groups)
-    lo_list = [int(first[g].max()) for g in groups]
-    hi_list = [int(last[g].min()) for g in groups]
+    first_at, last_at = first.tolist(), last.tolist()
+    lo_list = [max(first_at[j] for j in g) for g in groups]
+    hi_list = [min(last_at[j] for j in g) for g in groups]
     lo, hi = np.array(lo_list, dtype=np.int64), np.array(hi_list, dtype=np.int64)
     lo_max, hi_min = max(lo_list), min(hi_list)
     drawn, sizes, ties = [], [], []
