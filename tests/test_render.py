@@ -382,3 +382,45 @@ def test_the_video_shows_the_rendered_frames_upright(scene, record, tmp_path: Pa
     err = np.abs(decoded.astype(int) - frames).mean()
     mirrored = np.abs(decoded.astype(int) - frames[:, ::-1]).mean()
     assert err < 4.0 and mirrored > 4 * err, (err, mirrored)
+
+
+def test_the_encoder_makes_the_video_imageio_ffmpeg_makes(scene, record, tmp_path: Path) -> None:
+    # render_video runs ffmpeg itself (one x264 thread, a blocking wait at the end): the
+    # decoded video is the one imageio-ffmpeg's write_frames makes of the same frames with
+    # x264's own thread count, frame for frame and bit for bit.
+    import imageio_ffmpeg
+
+    from prehension.render.video import ENCODER_THREADS, encoder_command
+
+    settings = RenderSettings(width=160, height=120, camera="oblique", fps=10.0, samples=0)
+    cmd = encoder_command(tmp_path / "x.mp4", settings)
+    assert cmd[cmd.index("-threads") + 1] == str(ENCODER_THREADS)
+    frames = render_frames(scene, record, settings)
+    ours = render_video(scene, record, tmp_path / "ours.mp4", settings, progress=False)
+    theirs = tmp_path / "theirs.mp4"
+    gen = imageio_ffmpeg.write_frames(
+        str(theirs),
+        (settings.width, settings.height),
+        fps=settings.fps,
+        quality=None,
+        codec="libx264",
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+        output_params=["-vf", "vflip", "-preset", settings.preset, "-crf", str(settings.crf)]
+        + ["-movflags", "+faststart"],
+    )
+    gen.send(None)
+    for frame in frames:
+        gen.send(np.ascontiguousarray(frame[::-1]))
+    gen.close()
+
+    def decoded(path: Path) -> np.ndarray:
+        reader = imageio.get_reader(str(path), format="FFMPEG")
+        try:
+            return np.stack([f for f in reader])
+        finally:
+            reader.close()
+
+    a, b = decoded(ours), decoded(theirs)
+    assert a.shape == frames.shape
+    np.testing.assert_array_equal(a, b)

@@ -1,14 +1,17 @@
 """Video writing: frames rendered on the main thread into a ring of reused buffers, encoded
-to H.264 on a writer thread."""
+to H.264 by ffmpeg (imageio-ffmpeg's binary) fed from a writer thread."""
 
 from __future__ import annotations
 
 import os
 import queue
+import subprocess
+import tempfile
 import threading
 import time as _time
+from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import IO
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,12 +44,78 @@ def _tmp_name(path: Path, suffix: str) -> Path:
 ENCODER_NICENESS = 10
 
 
+#: The x264 encoder's threads.  One thread: ffmpeg encodes in one thread that shares the CPU
+#: with Mesa's renderer instead of spreading frame threads over the same two cores (measured:
+#: about a fifth less encoder CPU time at 640x480, ``ultrafast``).  The decoded videos were
+#: the same, bit for bit, as with x264's own thread count (five videos: three cameras, sizes
+#: 160x120 to 640x480, ``ultrafast`` and ``veryfast``; a test checks one), though x264 does not
+#: promise that for every input.
+ENCODER_THREADS = 1
+
+#: The pipe to ffmpeg holds a whole frame where the system allows (Linux: up to
+#: ``/proc/sys/fs/pipe-max-size``, 1 MiB by default): one write and one wake-up a frame
+#: instead of one per 64 KiB.
+PIPE_BYTES = 1 << 20
+
+
+def encoder_command(path: Path, settings: RenderSettings) -> list[str]:
+    """The ffmpeg command line that encodes raw RGB frames, bottom row first, from its
+    standard input into an H.264 MP4 at ``path`` (imageio-ffmpeg's ffmpeg; the arguments
+    imageio-ffmpeg's ``write_frames`` passes, with the encoder's thread count).
+
+    Args:
+        path: the video file ffmpeg writes.
+        settings: frame size, frame rate, ``crf`` and ``preset``.
+    """
+    import imageio_ffmpeg
+
+    s = settings
+    fps = Fraction(s.fps).limit_denominator()
+    return [
+        imageio_ffmpeg.get_ffmpeg_exe(),
+        "-y",
+        "-f",
+        "rawvideo",
+        "-vcodec",
+        "rawvideo",
+        "-s",
+        f"{s.width:d}x{s.height:d}",
+        "-pix_fmt",
+        "rgb24",
+        "-r",
+        str(fps),
+        "-i",
+        "-",
+        "-an",
+        "-vcodec",
+        "libx264",
+        "-pix_fmt",
+        "yuv420p",
+        "-v",
+        "error",
+        # The frames come bottom row first (OpenGL's order, no flip on the renderer's side):
+        # ffmpeg's vflip turns them upright by walking the rows backwards.
+        "-vf",
+        "vflip",
+        "-preset",
+        s.preset,
+        "-crf",
+        str(s.crf),
+        "-threads",
+        str(ENCODER_THREADS),
+        "-movflags",
+        "+faststart",
+        str(path),
+    ]
+
+
 class _Encoder(threading.Thread):
-    """An H.264 encoder (imageio-ffmpeg's ``write_frames``) fed from a bounded queue.
+    """An H.264 encoder (ffmpeg, reading raw frames from a pipe) fed from a bounded queue.
 
     The ffmpeg process starts on this thread as soon as the thread does, so its start-up
     overlaps with the renderer's; frames then go to ffmpeg's pipe while the main thread
-    renders the next ones.  An error is kept and reported on the main thread.
+    renders the next ones.  At the end the thread closes the pipe and waits for ffmpeg to
+    exit (a blocking wait, not a poll).  An error is kept and reported on the main thread.
     """
 
     def __init__(self, path: Path, settings: RenderSettings, depth: int) -> None:
@@ -56,57 +125,54 @@ class _Encoder(threading.Thread):
         self.frames: queue.Queue[NDArray[np.uint8] | None] = queue.Queue(maxsize=depth)
         self.error: BaseException | None = None
 
-    def _open(self) -> Any:
-        import imageio_ffmpeg
-
-        s = self.settings
-        gen = imageio_ffmpeg.write_frames(
-            str(self.path),
-            (s.width, s.height),
-            pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p",
-            fps=s.fps,
-            quality=None,
-            codec="libx264",
-            macro_block_size=2,
-            ffmpeg_log_level="error",
-            # The frames come bottom row first (OpenGL's order, no flip on the renderer's
-            # side): ffmpeg's vflip turns them upright by walking the rows backwards.
-            output_params=[
-                "-vf",
-                "vflip",
-                "-preset",
-                s.preset,
-                "-crf",
-                str(s.crf),
-                "-movflags",
-                "+faststart",
-            ],
+    def _open(self, log: IO[bytes]) -> subprocess.Popen[bytes]:
+        proc = subprocess.Popen(
+            encoder_command(self.path, self.settings),
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=log,
+            # Its own session: a Ctrl-C in the terminal does not cut the file short.
+            start_new_session=True,
         )
-        gen.send(None)  # starts ffmpeg
-        return gen
+        _widen_pipe(proc.stdin, self.settings.width * self.settings.height * 3)
+        return proc
 
     def run(self) -> None:
-        gen = None
-        try:
-            _lower_priority(ENCODER_NICENESS)
-            gen = self._open()
-        except BaseException as exc:  # reported on the main thread
-            self.error = RenderError(f"cannot start the video encoder (imageio-ffmpeg): {exc}")
-        while True:
-            frame = self.frames.get()
-            if frame is None:
-                break
-            if self.error is None and gen is not None:
-                try:
-                    gen.send(np.ascontiguousarray(frame))
-                except BaseException as exc:
-                    self.error = exc
-        if gen is not None:
+        proc = None
+        with tempfile.TemporaryFile() as log:
             try:
-                gen.close()
-            except BaseException as exc:
-                self.error = self.error or exc
+                _lower_priority(ENCODER_NICENESS)
+                proc = self._open(log)
+            except BaseException as exc:  # reported on the main thread
+                self.error = RenderError(f"cannot start the video encoder (ffmpeg): {exc}")
+            while True:
+                frame = self.frames.get()
+                if frame is None:
+                    break
+                if self.error is None and proc is not None and proc.stdin is not None:
+                    try:
+                        proc.stdin.write(np.ascontiguousarray(frame).data)
+                    except BaseException as exc:
+                        self.error = exc
+            if proc is not None:
+                self._close(proc, log)
+
+    def _close(self, proc: subprocess.Popen[bytes], log: IO[bytes]) -> None:
+        """Close ffmpeg's input, wait for it to finish the file, and keep its error."""
+        try:
+            if proc.stdin is not None:
+                proc.stdin.close()
+        except BaseException as exc:
+            self.error = self.error or exc
+        code = proc.wait()
+        if code != 0 or self.error is not None:
+            log.seek(0)
+            said = [x.strip() for x in log.read().decode(errors="replace").splitlines()]
+            said = [x for x in said if x]
+            reason = f"ffmpeg exited with status {code}" if code != 0 else str(self.error)
+            if said:
+                reason += f"; ffmpeg: {said[-1]}"
+            self.error = RenderError(f"the video encoder failed: {reason}")
 
     def put(self, frame: NDArray[np.uint8] | None) -> None:
         self.frames.put(frame)
@@ -117,6 +183,22 @@ class _Encoder(threading.Thread):
         """Flush the queue, close ffmpeg and wait for the thread."""
         self.frames.put(None)
         self.join()
+
+
+def _widen_pipe(pipe: IO[bytes] | None, frame_bytes: int) -> None:
+    """Let ``pipe`` hold ``frame_bytes`` (at most :data:`PIPE_BYTES`) where the system allows
+    it (Linux's ``F_SETPIPE_SZ``); leaves it as it is otherwise."""
+    if pipe is None:
+        return
+    try:
+        import fcntl
+
+        setsize = getattr(fcntl, "F_SETPIPE_SZ", None)
+        if setsize is None:
+            return
+        fcntl.fcntl(pipe.fileno(), setsize, min(PIPE_BYTES, max(frame_bytes, 1 << 16)))
+    except (ImportError, OSError, ValueError):
+        pass
 
 
 def _lower_priority(increment: int) -> None:
@@ -133,17 +215,11 @@ def _lower_priority(increment: int) -> None:
 
 
 def _encoder_error(exc: BaseException) -> RenderError:
-    """One readable :class:`RenderError`: the failure's first line and ffmpeg's last word."""
+    """One readable :class:`RenderError`: the failure's first line."""
     if isinstance(exc, RenderError):
         return exc
-    text = str(exc)
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
     reason = lines[0] if lines else type(exc).__name__
-    if "FFMPEG STDERR OUTPUT:" in text:
-        said = [x.strip() for x in text.split("FFMPEG STDERR OUTPUT:", 1)[1].splitlines()]
-        said = [x for x in said if x]
-        if said:
-            reason += f"; ffmpeg: {said[-1]}"
     return RenderError(f"the video encoder failed: {reason}")
 
 
