@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from prehension.reproduction.common import RunOptions, _base, _finish, _plt, _sweep
-from prehension.reproduction.fits import _cmp, _mean, _ok, _res, _verdict, feasible_fraction
+from prehension.reproduction.fits import _cmp, _fmt, _mean, _ok, _res, _verdict, feasible_fraction
 from prehension.reproduction.tasks import plan_task
 
 #: Figs. 10-11: the object and the intermediate obstacle (cylinders: x, y, diameter [m]).
@@ -22,6 +22,37 @@ DETOUR_RATIOS: dict[str, tuple[float, float]] = {"4:1": (2.0, 0.5), "1:1": (1.0,
 
 
 DETOUR_N = 10
+
+#: The mechanism row: thresholds of the low-velocity phase's second wrist-speed peak swept
+#: beside the measure's own (``prehension.measures.LOW_VELOCITY_PROMINENCE``), as fractions
+#: of the peak wrist speed.
+PROMINENCE_SWEEP: tuple[float, ...] = (0.025, 0.05, 0.1, 0.2)
+
+
+def _replanned(row: dict[str, Any], seed: int) -> Any:
+    """The plan of a sweep row's task, planned again (the sweep keeps measures, not plans)."""
+    from prehension.sweep import task_seed
+
+    return plan_task(row["task"], task_seed(seed, row["task_id"]))[1]
+
+
+def second_peak_prominence(traj: Any) -> float:
+    """Prominence of the wrist speed's second most prominent peak as a fraction of its peak
+    speed (0 for a single peak): the quantity that the low-velocity phase's threshold
+    (``LOW_VELOCITY_PROMINENCE``) is compared with, sampled as the measures sample a
+    trajectory (:func:`prehension.measures.kinematics`)."""
+    from scipy.signal import find_peaks
+
+    from prehension.measures import kinematics, wrist_speed
+
+    s = wrist_speed(kinematics(traj))
+    peak = float(s.max())
+    if peak <= 0:
+        return 0.0
+    # Zero-padded as the measure pads it, so that peaks at the ends have a prominence.
+    _, props = find_peaks(np.concatenate(([0.0], s, [0.0])), prominence=0.0)
+    prom = np.sort(np.asarray(props["prominences"], dtype=np.float64))[::-1]
+    return float(prom[1] / peak) if len(prom) > 1 else 0.0
 
 
 def _detour_task(
@@ -58,6 +89,8 @@ def reproduce_detour(opts: RunOptions) -> dict[str, Any]:
     for label in DETOUR_RATIOS:
         rows = [r for r in report.rows if r["task"]["ratio"] == label and _ok(r)]
         res = [_res(r) for r in rows]
+        # The mechanism: each feasible grasp's second-peak prominence (its plan again).
+        prom = [second_peak_prominence(_replanned(r, opts.seed).trajectory) for r in rows]
         lag = [
             e["max_aperture_time_pct"] - e["low_velocity_onset_pct"]
             for e in res
@@ -72,6 +105,10 @@ def reproduce_detour(opts: RunOptions) -> dict[str, Any]:
             ),
             "mean_max_aperture_minus_low_velocity_onset_pct": _mean(lag),
             "mean_max_aperture_time_pct": _mean([e["max_aperture_time_pct"] for e in res]),
+            "second_peak_prominence": prom,
+            "low_velocity_phase_by_prominence": {
+                f"{t:g}": _mean([float(x >= t) for x in prom]) for t in PROMINENCE_SWEEP
+            },
         }
     data = _base(
         "detour",
@@ -144,6 +181,21 @@ def _compare_detour(d: dict[str, Any]) -> list[dict[str, Any]]:
                 else _verdict(abs(lag) < 15.0, "the maximum aperture is not near the onset"),
             )
         )
+        by = e.get("low_velocity_phase_by_prominence")
+        prom = e.get("second_peak_prominence")
+        if by and prom:
+            out.append(
+                _cmp(
+                    f"{label}: mechanism: fraction with a low-velocity phase at a second-peak "
+                    "prominence threshold of "
+                    + " / ".join(f"{100 * float(t):g}" for t in by)
+                    + " % of the peak; median second-peak prominence [%] (reference)",
+                    "present",
+                    " / ".join(_fmt(v) for v in by.values())
+                    + f"; {_fmt(100 * float(np.median(prom)))}",
+                    "not measurable: the mechanism behind the low-velocity rows, see the notes",
+                )
+            )
     return out
 
 
@@ -155,5 +207,7 @@ NOTE = (
     "(`prehension.measures.low_velocity_phase`); the article's Fig. 10 task is a detour "
     "around an obstacle, its exact geometry is not given. Where ours finds none, the wrist "
     "speed shows a shoulder (a slowing with a small second bump, see the plot) whose "
-    "prominence is under the 10 % threshold."
+    "prominence is under the 10 % threshold: the mechanism row sweeps the threshold over "
+    "the same plans and gives the median prominence of the second peak (a detour whose "
+    "shoulder and elbow cross zero but slow the wrist only a little has a low one)."
 )

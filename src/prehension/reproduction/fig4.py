@@ -57,7 +57,7 @@ def reproduce_fig4(opts: RunOptions) -> dict[str, Any]:
     }
     # The same grasp from other seeds: how much of the one grasp's timing is its seed's.
     n_seeds = FIG4_SEEDS if opts.n is None else max(1, opts.n)
-    spread = []
+    spread, digit_via = [], []
     for s in range(opts.seed + 1, opts.seed + 1 + n_seeds):
         other = Planner(params, rng=np.random.default_rng(s)).plan(scene)
         if other.feasible:
@@ -65,8 +65,10 @@ def reproduce_fig4(opts: RunOptions) -> dict[str, Any]:
             spread.append(
                 (m["max_aperture_time_pct"], m["max_aperture_cm"] - m["final_aperture_cm"])
             )
+            digit_via.append(_digit_via_deg(other.trajectory))
     if spread:
         times, excess = np.array(spread).T
+        moved = np.array(digit_via) > DIGIT_VIA_DEG
         data["other_seeds"] = {
             "seeds": [opts.seed + 1, opts.seed + n_seeds],
             "feasible": len(spread),
@@ -74,6 +76,11 @@ def reproduce_fig4(opts: RunOptions) -> dict[str, Any]:
             "max_aperture_time_pct_range": [float(times.min()), float(times.max())],
             "max_minus_final_aperture_cm_median": float(np.median(excess)),
             "fraction_opening_wider_than_final": float(np.mean(excess > 0.05)),
+            # The mechanism: whether the via moves the digits, and the start aperture.
+            "via_moves_digits": int(moved.sum()),
+            "fraction_wider_via_moves_digits": _frac(excess[moved] > 0.05),
+            "fraction_wider_via_arm_only": _frac(excess[~moved] > 0.05),
+            "fraction_wider_by_start": _wider_by_start(params, scene, opts, n_seeds),
         }
     if opts.physics:
         data.update(_physics(scene, traj))
@@ -151,6 +158,55 @@ def _compare_fig4(d: dict[str, Any]) -> list[dict[str, Any]]:
     ]
 
 
+#: A via moves the digits when its digit offsets from the start sum to more than this [deg]
+#: (the via overshoot index of Fig. 7 over the six digit joints; a lattice step is 0.35 deg
+#: at the finest).
+DIGIT_VIA_DEG = 0.1
+
+#: Start postures of the mechanism row's other seeds, beside Fig. 4's home posture
+#: (:data:`~prehension.reproduction.common.START_POSTURES_DEG`).
+FIG4_MECHANISM_STARTS: tuple[str, ...] = ("closed",)
+
+
+def _digit_via_deg(traj: Any) -> float:
+    """The via's digit offsets from the start, summed [deg] (Fig. 7's overshoot index over
+    the six digit joints)."""
+    from prehension.model import FINGER_JOINTS
+
+    off = np.abs(np.asarray(traj.via) - np.asarray(traj.start))[list(FINGER_JOINTS)]
+    return float(np.degrees(off).sum())
+
+
+def _frac(flags: Any) -> float | None:
+    return float(np.mean(flags)) if len(flags) else None
+
+
+def _wider_by_start(params: Any, scene: Any, opts: RunOptions, n_seeds: int) -> dict[str, Any]:
+    """Per start posture of :data:`FIG4_MECHANISM_STARTS`: the other seeds' fraction whose
+    maximum aperture exceeds the final by > 0.5 mm, and its start aperture [cm]."""
+    from prehension.model import Arm
+    from prehension.planner import Planner
+    from prehension.reproduction.common import START_POSTURES_DEG
+
+    arm = Arm.load()
+    out: dict[str, Any] = {}
+    for name in FIG4_MECHANISM_STARTS:
+        q0 = np.radians(START_POSTURES_DEG[name])
+        pads = arm.planar(q0[None, :])
+        wider = []
+        for s in range(opts.seed + 1, opts.seed + 1 + n_seeds):
+            other = Planner(params, rng=np.random.default_rng(s)).plan(scene, q0)
+            if other.feasible:
+                m = _kinematics(other.trajectory)
+                wider.append(m["max_aperture_cm"] - m["final_aperture_cm"] > 0.05)
+        out[name] = {
+            "start_aperture_cm": float(100 * np.linalg.norm(pads.index_pad - pads.thumb_pad)),
+            "feasible": len(wider),
+            "fraction_opening_wider_than_final": _frac(np.array(wider)),
+        }
+    return out
+
+
 def _compare_fig4_seeds(o: dict[str, Any] | None) -> list[dict[str, Any]]:
     if not o:
         return []
@@ -170,9 +226,35 @@ def _compare_fig4_seeds(o: dict[str, Any] | None) -> list[dict[str, Any]]:
             _fmt(frac),
             _verdict(
                 frac >= 0.8,
-                "the other grasps reach the object with the hand already open enough",
+                "the other grasps' clear vias leave the digits at the start (see the "
+                "mechanism row)",
             ),
         ),
+        *_compare_fig4_mechanism(o),
+    ]
+
+
+def _compare_fig4_mechanism(o: dict[str, Any]) -> list[dict[str, Any]]:
+    if "via_moves_digits" not in o:
+        return []
+    starts = o.get("fraction_wider_by_start") or {}
+    return [
+        _cmp(
+            "other seeds: mechanism: fraction opening wider than the final among the grasps "
+            f"whose via moves the digits ({o['via_moves_digits']} of {o['feasible']}) / whose "
+            "via is the arm's alone; the fraction from the "
+            + ", ".join(f"{k} start ({_fmt(v['start_aperture_cm'])} cm)" for k, v in starts.items())
+            + " (reference)",
+            "1 (the fingers overspread to avoid the object)",
+            _fmt(o["fraction_wider_via_moves_digits"])
+            + " / "
+            + _fmt(o["fraction_wider_via_arm_only"])
+            + "".join(
+                f"; {_fmt(v['fraction_opening_wider_than_final'])} (n={v['feasible']})"
+                for v in starts.values()
+            ),
+            "not measurable: the mechanism behind the row above, see the notes",
+        )
     ]
 
 
@@ -186,19 +268,22 @@ NOTE = (
     "article preset the clear via's offsets are cut towards the start while the movement "
     "stays clear (`via_descent`): what remains is what the detour needs, mostly the arm's "
     "and the thumb base's offsets (the thumb base is the hand's longest lever, so opening "
-    "it is the cheapest way to open the hand), so neither the thumb's interphalangeal joint "
-    "nor the index finger's proximal joint reverses; with the sampled via either reverses "
+    "it is the cheapest way to open the hand), so neither the thumb's interphalangeal joint"
+    " nor the index finger's proximal joint reverses; with the sampled via either reverses "
     "when its random offset happens to exceed its net displacement (the via-search "
-    "mechanism table counts both over seeds). "
-    "The one grasp's timing is its seed's: the 'other seeds' rows plan the same grasp with "
-    "the next 20 seeds (different random memories and shell samples). Whether the hand "
-    "opens wider than the object depends on whether the cheapest clear via moves the "
-    "digits: the via is as close to the start as the movement allows (constraint 7b), and "
-    "from the home posture the hand is already open 3.8 cm. The digits alone cannot make "
-    "this movement clear (the via-search mechanism section counts it): the straight "
-    "movement runs into the object in its last third, where the via term's share of its "
-    "offset (eq. 14) is small, and at some of those moments the arm's path puts the hand "
-    "into the object whatever the digits do, so the clear via is an arm detour and the "
-    "index needs no back-and-forth, unlike the article's, whose fingers move more than the "
-    "thumb to avoid the object."
+    "mechanism table counts both over seeds). The one grasp's timing is its seed's: the "
+    "'other seeds' rows plan the same grasp with the next 20 seeds (different random "
+    "memories and shell samples). Whether the hand opens wider than the object depends on "
+    "whether the cheapest clear via moves the digits: the via is as close to the start as "
+    "the movement allows (constraint 7b). The mechanism row splits the other seeds by the "
+    "via's digit offsets (summed over the six digit joints, more than 0.1 deg): those whose"
+    " via moves the digits open wider than the final aperture, those whose via is the arm's"
+    " alone do not, and planning the same seeds from the closed start (0.39 cm, the Table 2"
+    " reading) gives a like fraction, so it is not the home posture's 3.8 cm opening that "
+    "leaves the hand unopened. The digits alone cannot make this movement clear (the "
+    "via-search mechanism section counts it): the straight movement runs into the object in"
+    " its last third, where the via term's share of its offset (eq. 14) is small, and at "
+    "some of those moments the arm's path puts the hand into the object whatever the digits"
+    " do, so the clear via is an arm detour and the index needs no back-and-forth, unlike "
+    "the article's, whose fingers move more than the thumb to avoid the object."
 )

@@ -25,6 +25,47 @@ SPEED_TIMES: tuple[float, ...] = (25.0, 50.0, 100.0, 200.0)
 
 SPEED_N = 50
 
+#: The mechanism row: objects planned at every instructed time by planners of one seed (one
+#: stored memory, the same shell samples), so that only the instructed time differs.
+SAME_MEMORY_N = 10
+
+
+def _same_memory(opts: RunOptions, tasks: list[dict[str, Any]]) -> dict[str, Any]:
+    """The first :data:`SAME_MEMORY_N` objects planned at every instructed time with one
+    planner seed per object: how many of those feasible at every time keep the same goal
+    and the same via at every time, and their mean overshoot per time [cm]."""
+    from prehension.reproduction.tasks import plan_measures, plan_task
+    from prehension.sweep import task_seed
+
+    per_object: dict[int, dict[float, Any]] = {}
+    width_cm: dict[int, float] = {}
+    for task in tasks:
+        i = int(task["object"])
+        if i >= SAME_MEMORY_N:
+            continue
+        _, plan = plan_task(task, task_seed(opts.seed, f"speed-same-memory-{i:04d}"))
+        per_object.setdefault(i, {})[float(task["instructed_time"])] = plan
+        width_cm[i] = 100.0 * float(task["diameter"])
+    kept_ids = [i for i, p in per_object.items() if all(p[t].feasible for t in SPEED_TIMES)]
+    kept = [per_object[i] for i in kept_ids]
+    same_goal = [all(np.array_equal(p[t].goal, p[SPEED_TIMES[0]].goal) for t in p) for p in kept]
+    same_via = [
+        all(np.array_equal(p[t].trajectory.via, p[SPEED_TIMES[0]].trajectory.via) for t in p)
+        for p in kept
+    ]
+    over: dict[str, float | None] = {}
+    for t in SPEED_TIMES:
+        over[f"{t:g}"] = _mean(
+            [plan_measures(per_object[i][t])["max_aperture_cm"] - width_cm[i] for i in kept_ids]
+        )
+    return {
+        "objects": len(per_object),
+        "feasible_at_every_time": len(kept),
+        "fraction_same_goal": _mean([float(x) for x in same_goal]),
+        "fraction_same_via": _mean([float(x) for x in same_via]),
+        "mean_overshoot_cm": over,
+    }
+
 
 def reproduce_speed(opts: RunOptions) -> dict[str, Any]:
     """Fig. 9: instructed movement time against maximum aperture (the same objects, drawn
@@ -73,6 +114,7 @@ def reproduce_speed(opts: RunOptions) -> dict[str, Any]:
         regressions_on="feasible grasps only",
         per_time=per,
         paired_fast_minus_slow_overshoot_cm={"mean": _mean(paired), "n": len(paired)},
+        same_memory=_same_memory(opts, tasks),
     )
     plt = _plt()
     fig, ax = plt.subplots(1, 1, figsize=(6, 4))
@@ -107,6 +149,25 @@ def _compare_speed(d: dict[str, Any]) -> list[dict[str, Any]]:
             " / ".join(_fmt(x) for x in means),
             _verdict(mono, "not monotonic in the instructed time"),
         ),
+        *_compare_same_memory(d.get("same_memory")),
+    ]
+
+
+def _compare_same_memory(e: dict[str, Any] | None) -> list[dict[str, Any]]:
+    if not e:
+        return []
+    over = e.get("mean_overshoot_cm", {})
+    return [
+        _cmp(
+            "mechanism: one memory per object at every instructed time "
+            f"({e['feasible_at_every_time']} of {e['objects']} objects feasible at all): "
+            "fraction with the same goal / the same via at every time; mean overshoot per "
+            "time " + "/".join(over) + " [cm] (reference)",
+            "faster is wider (finger joints preferred when fast)",
+            f"{_fmt(e['fraction_same_goal'])} / {_fmt(e['fraction_same_via'])}; "
+            + " / ".join(_fmt(x) for x in over.values()),
+            "not measurable: the mechanism behind the rows above, see the notes",
+        )
     ]
 
 
@@ -116,5 +177,16 @@ NOTE = (
     "pairwise over objects feasible at both extreme times. In our planner the instructed "
     "time T enters only the travel costs (eq. 6), scaling the costs of the candidates "
     "alike at a given T, so any effect on the aperture comes through which goal and via "
-    "postures win; look at the per-time row for whether the effect is monotonic."
+    "postures win; look at the per-time row for whether the effect is monotonic. The rows "
+    "above plan each (object, time) with a planner of its own seed, so they compare "
+    "different stored memories as well as different times; the mechanism row plans the "
+    "first objects with one seed per object at every time (only the time differs). Under "
+    "the article preset the goal then stays the same at every time: constraints 2 and 5 "
+    "are ranked by their misses, which the lattice postures never tie, so the travel "
+    "costs (constraints 3 and 6), the only place the time enters the goal, never decide. "
+    "The via's back-and-forth cost (constraint 7b) does take the time, but T* = k ln(a + 1) "
+    "is a few time units against T = 25-200, so (T - T*)^2 scales every candidate's cost "
+    "nearly alike and the same via wins (the row's fraction with the same via); the "
+    "differences between the per-time rows above come from the planners' different "
+    "memories."
 )
