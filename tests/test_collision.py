@@ -391,3 +391,30 @@ def test_the_first_checker_of_a_scene_answers_as_one_with_fresh_data() -> None:
         assert first.min_distances(q) == second.min_distances(q)
         assert first.clearance(q) == second.clearance(q)
         assert first.closest(q) == second.closest(q)
+
+
+def test_clearance_reads_the_contacts_of_its_own_pass(fig11) -> None:
+    # The checker keeps its data's contact list, and a float array's bytes as its memory's
+    # key: each answer is the least distance of a fresh read of that pass's contacts (the
+    # margin with none), whatever another posture left before; the posture as a list or a
+    # strided view answers from memory.
+    scene, plan = fig11
+    checker = CollisionChecker(scene)
+    m, d = checker.model, checker.data
+    rng = np.random.default_rng(4)
+    other = plan.goal
+    postures = [*rng.uniform(scene.arm.lower, scene.arm.upper, (30, 9)), *_near_postures(plan, 30)]
+    counts = set()
+    for q in postures:
+        checker.clearance(other)  # (another pass's contacts left in the data)
+        got = checker.clearance(q)
+        checker.set_posture(q)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        counts.add(min(d.ncon, 2))
+        assert got == (float(d.contact.dist.min()) if d.ncon else checker.margin)
+        calls = checker.calls
+        assert checker.clearance(q.tolist()) == got
+        assert checker.clearance(np.asfortranarray(np.stack((q, q)))[0]) == got
+        assert checker.calls == calls
+    assert counts == {0, 1, 2}  # postures with no contact, with one and with several

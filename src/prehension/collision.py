@@ -45,6 +45,7 @@ _MARGIN_PROBE = """<mujoco><worldbody>
 #: MuJoCo's kinematics and collision pass, looked up once.
 _kinematics, _collision = mujoco.mj_kinematics, mujoco.mj_collision
 _add_reduce = np.add.reduce
+_FLOAT = np.dtype(np.float64)
 
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
@@ -149,6 +150,10 @@ class CollisionChecker:
         self._held = b""
         self._contacts = b""
         self._site_xpos = self.data.site_xpos
+        # (The scratch data's contact list: the bindings hand out one object per data, whose
+        # fields always show the contacts of the last collision pass; read without the
+        # property's cost.)
+        self._contact = self.data.contact
         # The chain's points as slices of MuJoCo's arrays where they are runs of ids (their
         # order does not matter: displacement takes the largest over them).
         self._body_run = _run(prep.arm_bodies)
@@ -213,7 +218,11 @@ class CollisionChecker:
         # A posture asked about before answers from memory (the via search asks about the
         # moment that failed again, to push the via away from it, and the movement's moments
         # once more for its smallest distance).
-        key = np.asarray(posture, dtype=np.float64).tobytes()
+        # (A float array's own bytes, without the conversion's call: the same bytes.)
+        if type(posture) is np.ndarray and posture.dtype == _FLOAT:
+            key = posture.tobytes()
+        else:
+            key = np.asarray(posture, dtype=np.float64).tobytes()
         memo = self._memo
         value = memo.get(key)
         if value is not None:
@@ -226,8 +235,9 @@ class CollisionChecker:
         self.calls += 1
         self._held = self._contacts = key
         # (A Python min over the few distances: a NumPy reduction costs more than MuJoCo's
-        # kinematics here.)
-        value = min(d.contact.dist.tolist()) if d.ncon else self.margin
+        # kinematics here; no contacts, an empty list.)
+        near = self._contact.dist.tolist()
+        value = min(near) if near else self.margin
         if len(memo) >= _MEMO_SIZE:
             memo.clear()
         memo[key] = value
@@ -261,7 +271,7 @@ class CollisionChecker:
         if reach is None:
             reach = self._turn_reach[eps] = (2.0 * abs(eps) * self._reach + 1e-9).tolist()
         if d.ncon:
-            contact = d.contact
+            contact = self._contact
             near = contact.dist.tolist()
             dist = min(near)
             # (Joint by joint in Python floats: the same sums and comparisons as over the

@@ -117,13 +117,17 @@ class MovementClear(Requirement):
         self._compound: dict[float, tuple[float, float]] = {}
         # Each via's verdicts by moment (-1: the ranges), for :meth:`violation`.
         self._known: dict[bytes, dict[int, float]] = {}
-        # The last batch of candidates asked about, a copy, and its range bounds.
+        # The last batch of candidates asked about: the array, its shape, a copy's bytes,
+        # each row's range verdict (sure inside; else its row of the bounds), the bounds and
+        # the rows less the start.
         self._batch: (
             tuple[
                 NDArray[np.float64],
-                NDArray[np.float64],
-                NDArray[np.bool_],
+                tuple[int, ...],
+                bytes,
+                list[bool],
                 NDArray[np.int64],
+                NDArray[np.float64],
                 NDArray[np.float64],
             ]
             | None
@@ -216,7 +220,11 @@ class MovementClear(Requirement):
         return self.interval_shortfall(via, um, qm, dm, ub, qb, db, depth - 1)
 
     def violation(
-        self, via: NDArray[np.float64], outside: float | None = None, key: bytes | None = None
+        self,
+        via: NDArray[np.float64],
+        outside: float | None = None,
+        key: bytes | None = None,
+        offset: NDArray[np.float64] | None = None,
     ) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
@@ -233,7 +241,8 @@ class MovementClear(Requirement):
         again, from whichever moment failed last, asks MuJoCo only about moments not yet
         examined for it, and gets the same answer as if it asked about them all again.
         ``outside``: :meth:`_outside`'s value for ``via`` where the caller already knows it
-        (:meth:`_batch_ranges`); ``key``: ``via``'s bytes where the caller already has them.
+        (:meth:`_batch_ranges`); ``key``: ``via``'s bytes where the caller already has them;
+        ``offset``: ``via`` less the start, likewise (the same numbers).
 
         Only the moments examined are computed (:meth:`_moment_shortfall`), each bit for bit
         its row of :meth:`postures`: most failing vias fail at the first moment asked about.
@@ -257,7 +266,8 @@ class MovementClear(Requirement):
         if value:  # (known to fail there: no moment to compute)
             self.moments_checked += 1
             return value
-        offset = via - self.start
+        if offset is None:
+            offset = via - self.start
         if value is None:
             value = known[killer] = self._moment_shortfall(via, offset, killer)
             if value:
@@ -341,21 +351,35 @@ class MovementClear(Requirement):
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
         # The range bound of every candidate at once, the first time a batch is asked
         # about (kept with a copy of the batch: a row counts only while it is unchanged).
+        # (And each row less the start, the same numbers as the row's own subtraction.)
         batch = self._batch
-        if batch is None or batch[0] is not postures or batch[1].shape != postures.shape:
+        if batch is None or batch[0] is not postures or batch[1] != postures.shape:
             kept = postures.copy()
-            batch = self._batch = (postures, kept, *self._batch_ranges(kept))
+            offsets = kept - self.start
+            inside, rows, beyond = self.ranges.batch(offsets)
+            batch = self._batch = (
+                postures,
+                postures.shape,
+                kept.tobytes(),
+                inside.tolist(),
+                rows,
+                beyond,
+                offsets,
+            )
         via = postures[index]
         key = via.tobytes()
-        if batch[1][index].tobytes() != key:  # (a changed row, or only a zero's sign)
-            return self.violation(via, key=key)
+        width = len(key)
+        if batch[2][index * width : (index + 1) * width] != key:
+            return self.violation(via, key=key)  # (a changed row, or only a zero's sign)
+        offset = batch[6][index]
         known = self._known.get(key)
         if known is not None and -1 in known:  # (its range verdict known: not asked again)
-            return self.violation(via, None, key)
-        if batch[2][index]:
-            return self.violation(via, 0.0, key)
-        beyond = batch[4][batch[3][index]]
-        return self.violation(via, self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0, key)
+            return self.violation(via, None, key, offset)
+        if batch[3][index]:
+            return self.violation(via, 0.0, key, offset)
+        beyond = batch[5][batch[4][index]]
+        outside = self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0
+        return self.violation(via, outside, key, offset)
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
