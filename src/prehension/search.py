@@ -210,6 +210,7 @@ def draw_shells(
         reachable = bool((first[fixed] <= 0).all() and (last[fixed] >= 0).all())
     lo = [int(first[g].max()) for g in groups]
     hi = [int(last[g].min()) for g in groups]
+    lo_all, hi_all = np.array(lo, dtype=np.int64), np.array(hi, dtype=np.int64)
     drawn, sizes, ties = [], [], []
     for k in range(1, deadline + 1):
         if in_range:
@@ -219,13 +220,12 @@ def draw_shells(
         if not reachable:
             offsets = offsets[:0]
         else:  # the rows within every limit (only the dimensions a limit cuts are tested)
-            keep = None
-            for d in range(len(groups)):
-                if lo[d] > -k or hi[d] < k:
-                    col = offsets[:, d]
-                    ok = (col >= lo[d]) & (col <= hi[d])
-                    keep = ok if keep is None else keep & ok
-            if keep is not None:
+            cut = [d for d in range(len(groups)) if lo[d] > -k or hi[d] < k]
+            if cut:
+                # (Those dimensions' columns tested at once against arrays of their limits:
+                # the same verdicts as column by column, for far fewer small NumPy calls.)
+                sub = offsets[:, cut]
+                keep = ((sub >= lo_all[cut]) & (sub <= hi_all[cut])).all(axis=1)
                 offsets = offsets[keep]
         if len(offsets):
             drawn.append(offsets)
