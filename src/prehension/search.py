@@ -221,11 +221,17 @@ def draw_shells(
             offsets = offsets[:0]
         else:  # the rows within every limit (only the dimensions a limit cuts are tested)
             cut = [d for d in range(len(groups)) if lo[d] > -k or hi[d] < k]
-            if cut:
+            if len(cut) > 2:
                 # (Those dimensions' columns tested at once against arrays of their limits:
-                # the same verdicts as column by column, for far fewer small NumPy calls.)
+                # the same verdicts as column by column, for fewer small NumPy calls.)
                 sub = offsets[:, cut]
-                keep = ((sub >= lo_all[cut]) & (sub <= hi_all[cut])).all(axis=1)
+                offsets = offsets[((sub >= lo_all[cut]) & (sub <= hi_all[cut])).all(axis=1)]
+            elif cut:
+                keep = None
+                for d in cut:
+                    col = offsets[:, d]
+                    ok = (col >= lo[d]) & (col <= hi[d])
+                    keep = ok if keep is None else keep & ok
                 offsets = offsets[keep]
         if len(offsets):
             drawn.append(offsets)
