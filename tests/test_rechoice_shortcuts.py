@@ -168,3 +168,41 @@ def _plain_alternatives(arm, goal, centre, cost, clear, count, on_target):  # ty
             if len(out) >= count:
                 break
     return out
+
+
+def test_a_round_through_the_whole_pool_leaves_a_later_round_no_new_hand(scenes) -> None:  # type: ignore[no-untyped-def]
+    """A re-choice round that goes through its whole pool and takes fewer hands than it
+    asks for marks the memo exhausted (and one that takes all it asks for does not); a later
+    round over the same stored digits, held by another arm and its finger cost counted from
+    the resting posture, then takes only hands within the spacing of one the first took
+    (the planner's from-rest round skips its re-choice on that ground)."""
+    rng = np.random.default_rng(7)
+    spacing = np.radians(10.0)
+    fj, aj = list(FINGER_JOINTS), list(ARM_JOINTS)
+    full = 0
+    for s, scene in enumerate(scenes[:3]):
+        arm = scene.arm
+        checker = CollisionChecker(scene, grip_clearance=PlannerParams().grip_clearance)
+        stored = PostureMemory.seeded(arm.lower, arm.upper, np.random.default_rng(s), 200).array()
+        for grasp in grasp_options(scene.target):
+            width = grasp.width + 0.0025
+            pool = np.repeat(scene.start[None, :], len(stored), axis=0)
+            pool[:, fj] = stored[:, fj]
+            hand = _hand(checker, grasp, scene.start)
+            memo = HandMemo()
+            first = other_hands(arm, hand, pool, width, 100, memo=memo)
+            assert len(first) < 100 and memo.exhausted
+            if first:
+                few = HandMemo()
+                assert len(other_hands(arm, hand, pool, width, 1, memo=few)) == 1
+                assert not few.exhausted
+                full += 1
+            held = scene.start.copy()
+            held[aj] = rng.uniform(arm.lower, arm.upper)[aj]
+            later_pool = np.repeat(held[None, :], len(stored), axis=0)
+            later_pool[:, fj] = stored[:, fj]
+            later = other_hands(arm, _hand(checker, grasp, arm.home), later_pool, width, 100)
+            tried = np.array([q[fj] for q in first]).reshape(-1, len(fj))
+            for q in later:
+                assert len(tried) and float(np.abs(tried - q[fj]).max(axis=1).min()) < spacing
+    assert full

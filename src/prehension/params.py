@@ -153,8 +153,11 @@ class PlannerParams:
             postures brought to the aperture window's middle, accepted by constraints 1-3,
             cheapest first), each with the whole circle of the arm's exact grasps; then, if
             none grasps, the hand a grasp from the resting posture would take (constraints 1-3
-            counted from its digits, the arm still from the start); in [0, 100]; 0 is the
-            article's hand-then-arm order with no return to the hand.
+            counted from its digits, the arm still from the start), with re-choice again unless
+            the first round's went through the whole pool and took fewer than this many
+            hands (each acceptable stored hand then taken, or within the spacing of one
+            taken); in [0, 100]; 0 is the article's hand-then-arm order with no return to
+            the hand.
         goal_obstacle_clearance: distance the body keeps at the goal from the obstacles [m],
             in [0, 0.02], where it exceeds ``goal_clearance`` (constraint 4): the digits
             close from the goal and the servos settle there, and a digit that closes onto an

@@ -366,8 +366,12 @@ class Planner:
             # for a box's faces is rare among the stored ones): the hand of a grasp from
             # rest, the arm still counted from the start.
             again = self._goal(scene, checker, q0, stored, step, g.grasp, hand_from=scene.arm.home)
-            if not again.ok:
-                again = self._other_hand(again, stored, memos[id(g.grasp)])
+            memo = memos[id(g.grasp)]
+            # (A first round that took fewer hands than it asked for took every acceptable
+            # stored hand or one within the spacing of it, and none grasped: this round's
+            # re-choice meets the same stored hands, in another order only.)
+            if not again.ok and not memo.exhausted:
+                again = self._other_hand(again, stored, memo)
             if again.ok:
                 return [again, *goals[:i], *goals[i + 1 :]]
         return goals

@@ -42,9 +42,14 @@ class HandMemo:
     that differ from this round's in their last bits only: :attr:`misses` keeps, by the
     stored digits' bytes and the aperture, the refined digits of each candidate that missed
     a requirement by more than :data:`~prehension.grasp_family.SURE_MISS`; such a candidate
-    refined within :data:`SAME_HAND` of them misses it there too and is not judged again."""
+    refined within :data:`SAME_HAND` of them misses it there too and is not judged again.
+
+    :attr:`exhausted`: whether a call of :func:`other_hands` went through its whole pool and
+    found fewer hands than it asked for (every acceptable stored hand then was taken, or lies
+    within the spacing of one taken)."""
 
     def __init__(self) -> None:
+        self.exhausted = False
         self.pools: dict[tuple[bytes, float], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
         self.verdicts: dict[bytes, bool] = {}
         self.grasps: dict[bytes, NDArray[np.float64] | None] = {}
@@ -83,7 +88,8 @@ def other_hands(
     :data:`_NEAR_MISS` on every level it misses, is judged again alone, so the hands taken
     are those of judging each alone, in the same order.  ``memo``: the refined pools and
     verdicts of earlier calls with the same requirements, used and extended (a candidate
-    judged before is not judged again).
+    judged before is not judged again; :attr:`HandMemo.exhausted` set if the whole pool
+    yields fewer than ``count`` hands).
     """
     fj = list(FINGER_JOINTS)
     out: list[NDArray[np.float64]] = []
@@ -143,6 +149,8 @@ def other_hands(
                 grown = True
                 if len(out) >= count:
                     return out
+    if memo is not None:
+        memo.exhausted = True
     return out
 
 
