@@ -163,17 +163,23 @@ def wrist_speed(k: Kinematics) -> NDArray[np.float64]:
     return np.asarray(np.linalg.norm(vel, axis=1))
 
 
-def wrist_peak_speed(k: Kinematics) -> tuple[float, float]:
-    """Peak wrist speed [m/s] and its time as a percentage of the movement time."""
-    s = wrist_speed(k)
+def wrist_peak_speed(
+    k: Kinematics, speed: NDArray[np.float64] | None = None
+) -> tuple[float, float]:
+    """Peak wrist speed [m/s] and its time as a percentage of the movement time.
+    ``speed``: ``wrist_speed(k)`` where already computed."""
+    s = wrist_speed(k) if speed is None else speed
     i = int(np.argmax(s))
     return float(s[i]), k.percent(float(k.time[i]))
 
 
-def acceleration_deceleration(k: Kinematics) -> tuple[float, float]:
+def acceleration_deceleration(
+    k: Kinematics, speed: NDArray[np.float64] | None = None
+) -> tuple[float, float]:
     """Durations of the wrist's acceleration (start to peak speed) and deceleration (peak speed
-    to end) [s].  The article (Fig. 4C) reports the first shorter than the second."""
-    i = int(np.argmax(wrist_speed(k)))
+    to end) [s].  The article (Fig. 4C) reports the first shorter than the second.
+    ``speed``: ``wrist_speed(k)`` where already computed."""
+    i = int(np.argmax(wrist_speed(k) if speed is None else speed))
     return float(k.time[i] - k.time[0]), float(k.time[-1] - k.time[i])
 
 
@@ -199,14 +205,11 @@ class LowVelocityPhase:
     depth: float = math.nan
 
 
-def low_velocity_phase(k: Kinematics) -> LowVelocityPhase:
+def low_velocity_phase(k: Kinematics, speed: NDArray[np.float64] | None = None) -> LowVelocityPhase:
     """Presence and onset of a low-velocity phase of the wrist speed (see
-    :class:`LowVelocityPhase` for the definition)."""
-    return _low_velocity_phase(k, wrist_speed(k))
-
-
-def _low_velocity_phase(k: Kinematics, s: NDArray[np.float64]) -> LowVelocityPhase:
-    """:func:`low_velocity_phase` of ``k`` with its wrist speed ``s`` (:func:`wrist_speed`)."""
+    :class:`LowVelocityPhase` for the definition).  ``speed``: ``wrist_speed(k)`` where
+    already computed."""
+    s = wrist_speed(k) if speed is None else speed
     peak = float(s.max())
     if peak <= 0:
         return LowVelocityPhase(False)
@@ -240,17 +243,18 @@ def reverses(velocity: NDArray[np.float64]) -> bool:
     Velocities below ``max(REVERSAL_FRACTION * max|v|, REVERSAL_FLOOR)`` are ignored; the
     joint reverses when what is left holds both signs.
     """
-    vel = np.asarray(velocity, dtype=np.float64)
-    eps = max(REVERSAL_FRACTION * float(np.max(np.abs(vel), initial=0.0)), REVERSAL_FLOOR)
-    return bool(np.any(vel > eps) and np.any(vel < -eps))
+    return bool(_reversing_columns(np.asarray(velocity, dtype=np.float64)[:, None])[0])
+
+
+def _reversing_columns(vel: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """:func:`reverses` of each column of ``vel`` (n, m), every column at once, (m,)."""
+    eps = np.maximum(REVERSAL_FRACTION * np.max(np.abs(vel), axis=0, initial=0.0), REVERSAL_FLOOR)
+    return np.asarray(np.any(vel > eps, axis=0) & np.any(vel < -eps, axis=0))
 
 
 def joint_reversals(k: Kinematics) -> dict[str, bool]:
     """For each joint (by name), whether its angular velocity reverses (:func:`reverses`)."""
-    # (Every joint at once: the same maxima, products and comparisons as joint by joint.)
-    vel = np.asarray(k.qvel, dtype=np.float64)
-    eps = np.maximum(REVERSAL_FRACTION * np.max(np.abs(vel), axis=0, initial=0.0), REVERSAL_FLOOR)
-    rev = np.any(vel > eps, axis=0) & np.any(vel < -eps, axis=0)
+    rev = _reversing_columns(np.asarray(k.qvel, dtype=np.float64))
     return dict(zip(JOINT_NAMES, rev.tolist()))
 
 
@@ -376,12 +380,10 @@ def kinematics_summary(
     """
     k = kinematics(source, n=n, arm=arm)
     amax, amax_pct = max_aperture(k)
-    # (The wrist speed once for its three measures, as each computes it.)
-    speed = wrist_speed(k)
-    i_peak = int(np.argmax(speed))
-    vmax, vmax_pct = float(speed[i_peak]), k.percent(float(k.time[i_peak]))
-    acc, dec = float(k.time[i_peak] - k.time[0]), float(k.time[-1] - k.time[i_peak])
-    low = _low_velocity_phase(k, speed)
+    speed = wrist_speed(k)  # (once for its three measures)
+    vmax, vmax_pct = wrist_peak_speed(k, speed)
+    acc, dec = acceleration_deceleration(k, speed)
+    low = low_velocity_phase(k, speed)
     rev = joint_reversals(k)
     dev, ratio = joint_path_curvature(k)
     return {

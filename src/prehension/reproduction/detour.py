@@ -41,17 +41,16 @@ def second_peak_prominence(traj: Any) -> float:
     speed (0 for a single peak): the quantity that the low-velocity phase's threshold
     (``LOW_VELOCITY_PROMINENCE``) is compared with, sampled as the measures sample a
     trajectory (:func:`prehension.measures.kinematics`)."""
-    from scipy.signal import find_peaks
-
     from prehension.measures import kinematics, wrist_speed
+    from prehension.peaks import local_maxima, prominences
 
     s = wrist_speed(kinematics(traj))
     peak = float(s.max())
     if peak <= 0:
         return 0.0
     # Zero-padded as the measure pads it, so that peaks at the ends have a prominence.
-    _, props = find_peaks(np.concatenate(([0.0], s, [0.0])), prominence=0.0)
-    prom = np.sort(np.asarray(props["prominences"], dtype=np.float64))[::-1]
+    padded = np.concatenate(([0.0], s, [0.0]))
+    prom = np.sort(prominences(padded, local_maxima(padded)))[::-1]
     return float(prom[1] / peak) if len(prom) > 1 else 0.0
 
 

@@ -192,7 +192,6 @@ def _wider_by_start(params: Any, scene: Any, opts: RunOptions, n_seeds: int) -> 
     out: dict[str, Any] = {}
     for name in FIG4_MECHANISM_STARTS:
         q0 = np.radians(START_POSTURES_DEG[name])
-        pads = arm.planar(q0[None, :])
         wider = []
         for s in range(opts.seed + 1, opts.seed + 1 + n_seeds):
             other = Planner(params, rng=np.random.default_rng(s)).plan(scene, q0)
@@ -200,7 +199,7 @@ def _wider_by_start(params: Any, scene: Any, opts: RunOptions, n_seeds: int) -> 
                 m = _kinematics(other.trajectory)
                 wider.append(m["max_aperture_cm"] - m["final_aperture_cm"] > 0.05)
         out[name] = {
-            "start_aperture_cm": float(100 * np.linalg.norm(pads.index_pad - pads.thumb_pad)),
+            "start_aperture_cm": float(100 * arm.aperture(q0[None, :])[0]),
             "feasible": len(wider),
             "fraction_opening_wider_than_final": _frac(np.array(wider)),
         }
