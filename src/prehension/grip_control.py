@@ -14,6 +14,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension.replay_contacts import ContactViews
+
 #: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
 #: from the pad into the object, and the phalanx's body.
 PadHit = tuple[NDArray[np.float64], NDArray[np.float64], int]
@@ -83,6 +85,7 @@ class GripController:
             for c in DIGIT_CHAINS
         )
         self._force = np.zeros(6)
+        self._views: ContactViews | None = None  # of d's contacts, made at the first
         self._jac = np.zeros((3, m.nv))
         self.base = base
         self.line = np.array([1.0, 0.0])
@@ -121,9 +124,11 @@ class GripController:
         n = d.ncon
         if n == 0:
             return [False, False], [0.0, 0.0], (None, None)
-        contact = d.contact
-        geom = contact.geom.tolist()
-        dist = contact.dist.tolist()
+        views = self._views
+        if views is None:
+            views = self._views = ContactViews(d)
+        geom = views.geom[:n].tolist()
+        dist = views.dist[:n].tolist()
         obj, pad_of = self.obj, self._pad_of_list
         touch = [False, False]
         force = [0.0, 0.0]
@@ -151,7 +156,7 @@ class GripController:
         if best[0] < 0 and best[1] < 0:
             return touch, force, (None, None)
         hits: list[_Hit | None] = [None, None]
-        frame, pos = contact.frame, contact.pos
+        frame, pos = views.frame, views.pos
         for k, i in enumerate(best):
             if i < 0:
                 continue
@@ -246,9 +251,11 @@ class GripController:
         n = d.ncon
         if n == 0:
             return touch
-        contact = d.contact
+        views = self._views
+        if views is None:
+            views = self._views = ContactViews(d)
         obj, pad_of = self.obj, self._pad_of_list
-        for (g1, g2), di in zip(contact.geom.tolist(), contact.dist.tolist(), strict=True):
+        for (g1, g2), di in zip(views.geom[:n].tolist(), views.dist[:n].tolist(), strict=True):
             if di > 0:
                 continue
             k = pad_of[g2] if g1 == obj else pad_of[g1] if g2 == obj else -1

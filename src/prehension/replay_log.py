@@ -15,6 +15,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from prehension.replay_contacts import ContactViews
+
 
 def normal_forces(
     efc_force: NDArray[np.float64],
@@ -125,15 +127,15 @@ class ReplayLog:
         # Per sample, where its constraint forces begin in their flat log.
         self.efc_start = np.zeros(cap, dtype=np.int64)
         self.nc = 0
-        ccap = 8 * cap
-        self.con_geom = np.empty((ccap, 2), dtype=np.int32)
-        self.con_dist = np.empty(ccap)
-        # Per contact, where its constraint rows begin among its sample's constraint forces
-        # (-1: none), and its dimension.
-        self.con_efc = np.empty(ccap, dtype=np.int64)
-        self.con_dim = np.empty(ccap, dtype=np.int32)
+        # Every contact's bytes as MuJoCo holds them (its geoms, distance, dimension and
+        # where its constraint rows begin among its sample's constraint forces are decoded
+        # from them at the end); the views of the data's contact array, made at the first
+        # contact.
+        self._views: ContactViews | None = None
+        self.con_rows = np.empty((0, 0), dtype=np.uint8)
+        self._ccap = 4 * cap
         self.ne = 0
-        self.efc = np.empty(8 * ccap)
+        self.efc = np.empty(64 * cap)
         self._site_xpos = d.site_xpos  # a view of MjData's buffer, fixed for its lifetime
         self._pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
 
@@ -156,14 +158,13 @@ class ReplayLog:
             self.con_start[i + 1] = t
             return
         end = t + n
-        if end > len(self.con_dist):
-            for name in ("con_geom", "con_dist", "con_efc", "con_dim"):
-                setattr(self, name, _grown(getattr(self, name), 2 * end))
-        contact = d.contact
-        self.con_geom[t:end] = contact.geom
-        self.con_dist[t:end] = contact.dist
-        self.con_dim[t:end] = contact.dim
-        self.con_efc[t:end] = contact.efc_address
+        views = self._views
+        if views is None:
+            views = self._views = ContactViews(d)
+            self.con_rows = np.empty((max(self._ccap, 2 * end), views.itemsize), dtype=np.uint8)
+        elif end > len(self.con_rows):
+            self.con_rows = _grown(self.con_rows[:t], 2 * end)
+        self.con_rows[t:end] = views.rows[:n]
         ne, e = d.nefc, self.ne
         self.efc_start[i] = e
         if ne:
@@ -207,21 +208,23 @@ class ReplayLog:
         """Every sample's contacts so far: where each sample's begin (n + 1,), their geoms
         (k, 2), distances [m] (k,) and normal forces [N] (k,), as new arrays."""
         n, nc = self.n, self.nc
-        efc = self.con_efc[:nc]
+        views = self._views
+        if views is None:
+            geom = np.zeros((0, 2), dtype=np.int32)
+            dist, efc, dim = np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int32)
+        else:
+            if not views.still_valid(self.d):
+                raise RuntimeError("the replay data's contact array moved")  # never happens
+            rows = self.con_rows[:nc]
+            geom, dist = views.field(rows, "geom"), views.field(rows, "dist")
+            efc = views.field(rows, "efc_address").astype(np.int64)
+            dim = views.field(rows, "dim")
         # Each contact's sample's first constraint force in the flat log.
         base = np.repeat(self.efc_start[:n], np.diff(self.con_start[: n + 1]))
         force = normal_forces(
-            self.efc[: self.ne],
-            np.where(efc >= 0, efc + base, -1),
-            self.con_dim[:nc],
-            self._pyramidal,
+            self.efc[: self.ne], np.where(efc >= 0, efc + base, -1), dim, self._pyramidal
         )
-        return (
-            self.con_start[: n + 1].copy(),
-            self.con_geom[:nc].copy(),
-            self.con_dist[:nc].copy(),
-            force,
-        )
+        return self.con_start[: n + 1].copy(), geom, dist, force
 
 
 __all__ = ["ReplayLog", "normal_forces", "pad_contacts"]
