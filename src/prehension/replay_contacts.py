@@ -30,7 +30,12 @@ class _Memory:
     """An ``__array_interface__`` over foreign memory that keeps its owner alive."""
 
     def __init__(
-        self, address: int, shape: tuple[int, ...], typestr: str, strides: tuple[int, ...], owner: Any
+        self,
+        address: int,
+        shape: tuple[int, ...],
+        typestr: str,
+        strides: tuple[int, ...],
+        owner: Any,
     ) -> None:
         self.__array_interface__ = {
             "data": (address, False),

@@ -54,6 +54,7 @@ class ReplayModel:
         spare: ``MjData`` of the copy that replays gave back.
         spare_loops: the batches (:class:`~prehension.replay_rollout.OpenLoop`) that replays
             gave back.
+        spare_probes: ``MjData`` of :attr:`probe` that replays gave back.
     """
 
     model: mujoco.MjModel
@@ -61,6 +62,25 @@ class ReplayModel:
     recorded_as: dict[int, int]
     spare: list[mujoco.MjData] = field(default_factory=list)
     spare_loops: list[OpenLoop] = field(default_factory=list)
+    spare_probes: list[mujoco.MjData] = field(default_factory=list)
+
+    @functools.cached_property
+    def probe(self) -> mujoco.MjModel:
+        """The transport's collision probe (:func:`~prehension.replay_transport.clear_direction`):
+        a copy of :attr:`model` with every geom margin 1 cm and sleep off (all awake), made
+        once and shared, never changed."""
+        m = copy.copy(self.model)
+        m.geom_margin[:] = 0.01
+        m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        return m
+
+    def take_probe(self) -> mujoco.MjData:
+        """An ``MjData`` of :attr:`probe` (give it back to :attr:`spare_probes` after); the
+        probe sets its positions and runs kinematics and collision before each read."""
+        try:
+            return self.spare_probes.pop()
+        except IndexError:
+            return mujoco.MjData(self.probe)
 
     @functools.cached_property
     def names(self) -> ModelNames:

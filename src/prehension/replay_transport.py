@@ -11,7 +11,6 @@ every sample period.
 
 from __future__ import annotations
 
-import copy
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -51,10 +50,24 @@ def clear_direction(run: _Replay, disp: NDArray[np.float64]) -> NDArray[np.float
                 if run._shift(run.ctrl, step)[1] <= 0.005:
                     return step
         return disp
-    m = copy.copy(run.m)
-    m.geom_margin[:] = 0.01
-    m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)  # a probe: all awake
-    probe = mujoco.MjData(m)
+    prepared = run._prepared
+    m = prepared.probe  # geom margins widened, sleep off: shared by the replays of the scene
+    probe = prepared.take_probe()
+    try:
+        return _clear_among(run, disp, obstacles, m, probe)
+    finally:
+        prepared.spare_probes.append(probe)
+
+
+def _clear_among(
+    run: _Replay,
+    disp: NDArray[np.float64],
+    obstacles: NDArray[np.int64],
+    m: mujoco.MjModel,
+    probe: mujoco.MjData,
+) -> NDArray[np.float64]:
+    """:func:`clear_direction` among ``obstacles``, asking the probe model ``m`` with its
+    data ``probe``."""
     adr = run.scene.object_qpos_adr
     here = run.d.qpos[adr : adr + 2].copy()
     arm = list(ARM_JOINTS)
