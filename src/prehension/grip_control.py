@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.replay_contacts import ContactViews
+from prehension.replay_contacts import ContactCache
 
 #: Where a pad's phalanx touches the object: the contact point (3,) [m], the unit normal (3,)
 #: from the pad into the object, and the phalanx's body.
@@ -48,6 +48,7 @@ class GripController:
         grip_force: normal force each pad is commanded to press with [N].
         grip_rate: the controller's update rate [Hz] (the load coupling's gain is per update).
         base: the targets the grip offsets (9,) [rad].
+        contacts: the views of ``d``'s contacts (default: made here at the first contact).
 
     Attributes:
         base: the targets the grip offsets, (9,) [rad].
@@ -68,8 +69,10 @@ class GripController:
         grip_force: float,
         grip_rate: float,
         base: NDArray[np.float64],
+        contacts: ContactCache | None = None,
     ) -> None:
         self.m, self.d = m, d
+        self._contacts = ContactCache(d) if contacts is None else contacts
         self.obj = obj
         self.pad_sites = pad_sites
         self.grip_force, self.grip_rate = grip_force, grip_rate
@@ -85,7 +88,6 @@ class GripController:
             for c in DIGIT_CHAINS
         )
         self._force = np.zeros(6)
-        self._views: ContactViews | None = None  # of d's contacts, made at the first
         self._jac = np.zeros((3, m.nv))
         self.base = base
         self.line = np.array([1.0, 0.0])
@@ -124,9 +126,7 @@ class GripController:
         n = d.ncon
         if n == 0:
             return [False, False], [0.0, 0.0], (None, None)
-        views = self._views
-        if views is None:
-            views = self._views = ContactViews(d)
+        views = self._contacts.views or self._contacts.make()
         geom = views.geom[:n].tolist()
         dist = views.dist[:n].tolist()
         obj, pad_of = self.obj, self._pad_of_list
@@ -251,9 +251,7 @@ class GripController:
         n = d.ncon
         if n == 0:
             return touch
-        views = self._views
-        if views is None:
-            views = self._views = ContactViews(d)
+        views = self._contacts.views or self._contacts.make()
         obj, pad_of = self.obj, self._pad_of_list
         for (g1, g2), di in zip(views.geom[:n].tolist(), views.dist[:n].tolist(), strict=True):
             if di > 0:

@@ -108,4 +108,26 @@ def contact_views(d: mujoco.MjData) -> ContactViews | None:
     return ContactViews(d) if d.ncon else None
 
 
-__all__ = ["ContactViews", "contact_views"]
+class ContactCache:
+    """The :class:`ContactViews` of one ``MjData``, made at its first contact and kept for
+    its life (the replays that take a pooled ``MjData`` share them).
+
+    Args:
+        d: the data.
+
+    Attributes:
+        views: the views once made (``None`` before the data's first contact).
+    """
+
+    def __init__(self, d: mujoco.MjData) -> None:
+        self.d = d
+        self.views: ContactViews | None = None
+
+    def make(self) -> ContactViews:
+        """:attr:`views`, made now if need be (the data must have a contact)."""
+        if self.views is None:
+            self.views = ContactViews(self.d)
+        return self.views
+
+
+__all__ = ["ContactCache", "ContactViews", "contact_views"]

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.replay_contacts import ContactViews
+from prehension.replay_contacts import ContactCache
 
 
 def normal_forces(
@@ -108,10 +108,18 @@ class ReplayLog:
         m: the replay's model.
         d: its data (read at each :meth:`record`).
         capacity: samples to allocate for (the arrays double when full).
+        contacts: the views of ``d``'s contacts (default: made here at the first contact).
     """
 
-    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, capacity: int) -> None:
+    def __init__(
+        self,
+        m: mujoco.MjModel,
+        d: mujoco.MjData,
+        capacity: int,
+        contacts: ContactCache | None = None,
+    ) -> None:
         self.m, self.d = m, d
+        self._contacts = ContactCache(d) if contacts is None else contacts
         self.spec = int(
             mujoco.mjtState.mjSTATE_TIME
             | mujoco.mjtState.mjSTATE_QPOS
@@ -129,9 +137,7 @@ class ReplayLog:
         self.nc = 0
         # Every contact's bytes as MuJoCo holds them (its geoms, distance, dimension and
         # where its constraint rows begin among its sample's constraint forces are decoded
-        # from them at the end); the views of the data's contact array, made at the first
-        # contact.
-        self._views: ContactViews | None = None
+        # from them at the end).
         self.con_rows = np.empty((0, 0), dtype=np.uint8)
         self._ccap = 4 * cap
         self.ne = 0
@@ -158,9 +164,9 @@ class ReplayLog:
             self.con_start[i + 1] = t
             return
         end = t + n
-        views = self._views
-        if views is None:
-            views = self._views = ContactViews(d)
+        views = self._contacts.views
+        if views is None or not len(self.con_rows):
+            views = self._contacts.make()
             self.con_rows = np.empty((max(self._ccap, 2 * end), views.itemsize), dtype=np.uint8)
         elif end > len(self.con_rows):
             self.con_rows = _grown(self.con_rows[:t], 2 * end)
@@ -208,8 +214,8 @@ class ReplayLog:
         """Every sample's contacts so far: where each sample's begin (n + 1,), their geoms
         (k, 2), distances [m] (k,) and normal forces [N] (k,), as new arrays."""
         n, nc = self.n, self.nc
-        views = self._views
-        if views is None:
+        views = self._contacts.views
+        if views is None or not nc:
             geom = np.zeros((0, 2), dtype=np.int32)
             dist, efc, dim = np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int32)
         else:

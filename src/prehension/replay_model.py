@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import mujoco
 
 from prehension.model import INDEX_PAD_SITE, PAD_BODIES, THUMB_PAD_SITE
+from prehension.replay_contacts import ContactCache
 from prehension.replay_rollout import OpenLoop, available
 from prehension.replay_standin import hand_stand_in, table_plane
 from prehension.scene import Scene
@@ -63,6 +64,15 @@ class ReplayModel:
     spare: list[mujoco.MjData] = field(default_factory=list)
     spare_loops: list[OpenLoop] = field(default_factory=list)
     spare_probes: list[mujoco.MjData] = field(default_factory=list)
+    _contacts: dict[int, ContactCache] = field(default_factory=dict)
+
+    def contacts_of(self, d: mujoco.MjData) -> ContactCache:
+        """The views of the contacts of ``d`` (an ``MjData`` from :meth:`take_data`, which
+        lives as long as this), made once for the life of ``d``."""
+        found = self._contacts.get(id(d))
+        if found is None or found.d is not d:
+            found = self._contacts[id(d)] = ContactCache(d)
+        return found
 
     @functools.cached_property
     def probe(self) -> mujoco.MjModel:

@@ -112,7 +112,8 @@ class _Replay:
             * params.sample_rate
             * 1.1
         )
-        self.log = ReplayLog(m, self.d, cap)
+        contacts = prepared.contacts_of(self.d)
+        self.log = ReplayLog(m, self.d, cap, contacts)
         self.grip = GripController(
             m,
             self.d,
@@ -124,6 +125,7 @@ class _Replay:
             params.grip_force,
             params.grip_rate,
             self.ctrl,
+            contacts,
         )
         self._pad_of = self.grip.pad_of
         self._damp = 1e-6 * np.eye(2)  # the damping of the closing steps' least squares
