@@ -1,10 +1,11 @@
 """The physics replay's growing record: per sample one MuJoCo state row, the actuator
 targets, the sites, the phase and every contact, in preallocated arrays (doubled when full).
 
-Contacts go to flat arrays: per contact its geoms, distance, dimension and where its
-constraint rows begin; per sample its constraint forces, copied in one piece.  The normal
-forces are decoded from them once, at the end, as ``mj_contactForce`` does
-(:func:`normal_forces`).
+Contacts go to flat arrays: per contact its bytes as MuJoCo holds them, copied in one piece
+through fixed views of the data's contact array (:mod:`prehension.replay_contacts`), its
+geoms, distance, dimension and where its constraint rows begin decoded from them at the end;
+per sample its constraint forces, copied in one piece.  The normal forces are decoded from
+them once, at the end, as ``mj_contactForce`` does (:func:`normal_forces`).
 """
 
 from __future__ import annotations
