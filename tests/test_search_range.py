@@ -112,3 +112,84 @@ def test_article_preset_finds_the_fig4_movement_clear_past_the_deadline() -> Non
         short = PlannerParams.article(via_until_clear=False)
         stopped += not Planner(short, rng=np.random.default_rng(seed)).plan(scene).feasible
     assert stopped >= 1
+
+
+class AtPocket(Requirement):
+    """Met only at one lattice posture: offsets ``at`` [steps] of the first two joints."""
+
+    name = "at the pocket"
+
+    def __init__(self, at: tuple[int, int], step: float) -> None:
+        self.at, self.step = np.array(at), step
+
+    def evaluate(self, postures: np.ndarray) -> np.ndarray:
+        off = np.rint(postures[:, :2] / self.step)
+        return np.abs(off - self.at).sum(axis=1).astype(np.float64)
+
+
+def _pocket_search(passes: int, extend_to: int = 5, budget: int = 3) -> tuple[bool, int, int]:
+    step = np.full(9, 0.1)
+    h = Hierarchy([AtPocket((3, -2), 0.1), Distance()])
+    start = np.zeros(9)
+    vals = h.evaluate_all(start[None, :])[0]
+    centre = Choice(0, start, vals, (*vals.tolist(), 0.0), False)
+    out = diffuse(
+        h,
+        centre,
+        [0, 1],
+        step,
+        np.full(9, -0.5),  # five steps either way: shell 5 is the last with postures
+        np.full(9, 0.5),
+        1,
+        np.random.default_rng(2),
+        budget,
+        extend_to=extend_to,
+        in_range=True,
+        passes=passes,
+    )
+    return out.choice.acceptable, out.shell, out.deadline
+
+
+def test_a_sampled_search_that_reaches_the_last_shell_draws_the_shells_again() -> None:
+    """Shell 3 holds 24 postures, the budget draws 3 of each shell: one pass out to the last
+    shell misses the one acceptable posture; further passes draw the shells again until
+    they find it, and what they find counts as found at the deadline reached (the last
+    shell).  With the shells enumerated (budget above their size) one pass finds it."""
+    ok, _, reached = _pocket_search(1)
+    assert not ok and reached == 5
+    assert _pocket_search(200) == (True, 5, 5)
+    assert _pocket_search(1, budget=100) == (True, 3, 3)
+    # Passes act only on a search that goes on past its deadline.
+    assert _pocket_search(200, extend_to=0) == _pocket_search(1, extend_to=0)
+    assert not _pocket_search(200, extend_to=0)[0]
+
+
+def test_article_preset_draws_the_via_shells_again_rather_than_withhold_the_movement() -> None:
+    """A Table 2 object (grain .10, the digits nearly closed at the start) whose sampled via
+    shells out to g hold no clear movement in one pass (the preset's): further passes
+    (``via_passes``) find one.  A movement cleared in the first pass is planned as before,
+    bit for bit."""
+    from prehension.reproduction.common import START_POSTURES_DEG
+
+    start = np.radians(START_POSTURES_DEG["closed"])
+    scene = compose(Cylinder(pos=(0.07000245, 0.38308679), diameter=0.05035213), start=start)
+    plans = {
+        (seed, passes): Planner(
+            PlannerParams.article(grain=0.1, deadline=10, via_passes=passes),
+            rng=np.random.default_rng(seed),
+        ).plan(scene)
+        for seed in (0, 2)
+        for passes in (1, 16)
+    }
+    once, again = plans[2, 1], plans[2, 16]
+    assert not once.feasible and once.via_cycles == 10  # searched out to g, none clear
+    assert again.feasible and again.via_postures_evaluated > once.via_postures_evaluated
+    # The next via deadline follows the shell of the via once its offsets are cut (where a
+    # full search would have found it; ``via_descent``), as for a via of the first pass.
+    found, before = int(again.via_source.removeprefix("shell ")), again.via_deadline_before
+    assert again.via_deadline_after == min(10, max(0, before + (1 if found >= before else -1)))
+    first, same = plans[0, 1], plans[0, 16]
+    assert first.feasible and same.feasible
+    for a, b in ((first.goal, same.goal), (first.via, same.via)):
+        assert a.tobytes() == b.tobytes()
+    assert PlannerParams.article().via_passes == PlannerParams().via_passes == 1

@@ -143,6 +143,15 @@ class PlannerParams:
             movement is clear or the deadline reaches g; the next trial's via deadline then
             follows from the one reached.  ``False`` stops at the deadline (the plan is then
             infeasible, or ``via_rounds`` re-centres the search).
+        via_passes: with ``via_until_clear``, how many times in all the via search may draw
+            its shells 1 .. g (fresh samples of each, nearest first) before the movement is
+            withheld, in [1, 1000]; a via found in a later pass counts as found at the
+            deadline.  The article evaluates every posture of each shell, so its search has
+            judged the whole lattice when the deadline reaches g; a sampled search has drawn
+            ``via_shell_budget`` postures of each shell by then.  16 passes draw
+            ``shell_budget`` (1024) postures of each via shell in all, as many as a goal
+            search samples a shell.  1 (both presets, for speed): one pass, the search
+            stops at shell g.  No effect without ``via_until_clear``.
         shell_in_range: a sampled shell (more postures than ``shell_budget`` or
             ``via_shell_budget``) draws its samples among the shell's postures within the
             joint ranges (the article evaluates every possible posture of a shell); ``False``
@@ -207,6 +216,7 @@ class PlannerParams:
     cascade_segments: int = 3
     goal_object_clear: bool = True
     via_until_clear: bool = False
+    via_passes: int = 1
     shell_in_range: bool = False
     hand_retries: int = 6
     goal_obstacle_clearance: float = 0.003
@@ -274,6 +284,7 @@ class PlannerParams:
         v.integer("min_moments", self.min_moments, 1, 100_000)
         v.integer("cascade_segments", self.cascade_segments, 1, 10)
         v.integer("hand_retries", self.hand_retries, 0, 100)
+        v.integer("via_passes", self.via_passes, 1, 1000)
         v.in_range("goal_obstacle_clearance", self.goal_obstacle_clearance, 0.0, 0.02, unit="m")
 
     @classmethod

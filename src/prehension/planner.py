@@ -759,6 +759,7 @@ class Planner:
                 retrieved=retrieved,
                 extend_to=p.g if p.via_until_clear else 0,
                 in_range=p.shell_in_range,
+                passes=p.via_passes,
             )
 
         most_promising = retrieve(via_h, vcands, self.rng)

@@ -328,6 +328,7 @@ def diffuse(
     retrieved: int = 0,
     extend_to: int = 0,
     in_range: bool = False,
+    passes: int = 1,
 ) -> SearchOutcome:
     """Diffusion 'til a deadline around the most promising posture ``start``.
 
@@ -347,6 +348,12 @@ def diffuse(
             outcome's ``deadline`` is then the last shell visited.  0: stop at ``deadline``.
         in_range: sample each shell among its postures within the joint limits
             (:func:`shell`).
+        passes: with ``extend_to``, when nothing acceptable is found by shell ``extend_to``
+            either, draw shells 1 .. ``extend_to`` again (fresh samples of each, nearest
+            first) until something is, up to this many passes over them in all (1: one).
+            A full shell's enumeration would have evaluated every posture by then; a
+            sampled one has drawn ``budget`` of each.  What a later pass finds counts as
+            found at the deadline reached (``extend_to``).
     """
     groups = lattice_dims(active, coupled)
     best, found, evaluated = start, 0, retrieved
@@ -399,7 +406,21 @@ def diffuse(
         better = hierarchy.select(cands, rng, bound=best.key)
         if better is not None:
             best, found = better, k
-    return SearchOutcome(best, found, evaluated, max(deadline, k))
+    reached = max(deadline, k)
+    for _ in range(1, passes if extend_to > 0 else 1):
+        if best.acceptable:
+            break
+        for j in range(1, extend_to + 1):
+            cands = shell(
+                start.posture, j, groups, step, lower, upper, budget, rng, in_range, bounds
+            )
+            evaluated += len(cands)
+            better = hierarchy.select(cands, rng, bound=best.key)
+            if better is not None:
+                best, found = better, reached
+                if best.acceptable:
+                    break
+    return SearchOutcome(best, found, evaluated, reached)
 
 
 def next_deadline(deadline: int, found_shell: int, acceptable: bool, g: int) -> int:
