@@ -204,6 +204,17 @@ READINGS: tuple[Reading, ...] = (
         params={"via_until_clear": False, "shell_in_range": False},
     ),
     Reading(
+        "via-passes-16",
+        "how far the via search goes before a movement is withheld",
+        "past shell g: the shells 1 .. g drawn again, up to 16 passes (1024 postures of each "
+        "via shell in all; the preset: one pass, 64 of each)",
+        "the deadline's maximum allowable value is g (the stopping rule), where the article's "
+        "search, which evaluates every posture of each shell, has judged every via posture "
+        "of the lattice; 64 sampled postures a shell have not, and 16 passes draw the goal "
+        "searches' 1024 a shell ('the same basic machinery')",
+        params={"via_passes": 16},
+    ),
+    Reading(
         "coupled-digits",
         "whether the finger joints move independently",
         "index proximal+distal and thumb proximal+distal coupled (one step each)",
