@@ -94,7 +94,7 @@ def readings_markdown(path: Path) -> str:
         "(the stopping rule) and reports every one of its 1,800 movements, and the shells "
         "it evaluates are of possible postures (within the joint ranges); the search stops "
         "at shell g after one pass over the sampled shells for speed (more passes, the "
-        "`via-passes-16` row, clear a few more movements at twice the time at .01); the "
+        "`via-passes-16` row, clear a few more movements at four times the time at .01); the "
         "clear via's offsets from the start are cut while the movement stays clear "
         "because the article evaluates every posture of a shell and keeps the cheapest "
         "clear back-and-forth, "

@@ -408,5 +408,5 @@ NOTE = (
     "lattice holds clear vias for most of them, far from the start (at .01 offsets of 20-80 "
     "% of a joint's range, the wrist at its limit), which the sampled via shells (64 "
     "postures each, one pass out to shell g) seldom draw; drawing the shells again "
-    "(`via_passes`, the `via-passes-16` reading) clears a few more at twice the time at .01."
+    "(`via_passes`, the `via-passes-16` reading) clears a few more at four times the time at .01."
 )
