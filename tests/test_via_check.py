@@ -120,12 +120,44 @@ def test_a_moment_computed_alone_is_its_row_of_the_path(fig11) -> None:
     for via in np.clip(plan.via + rng.normal(0.0, 0.2, (20, 9)), scene.arm.lower, scene.arm.upper):
         path = clear.postures(via)
         offset = via - clear.start
+        # (All moments at once, as the check computes them past the moment that failed last.)
+        assert (clear._main_part + offset * clear._via_column).tobytes() == path.tobytes()
         for i in range(len(path)):
             alone = clear._main_rows[i] + offset * clear._weights[i]
             assert alone.tobytes() == path[i].tobytes() == clear.moment(via, i).tobytes()
     for u in [*rng.random(200).tolist(), *(np.arange(1, 201) / 200).tolist(), 0.0, 1.0]:
         m, b = compound_weights(u)
         assert m == float(main_fraction(u)[0]) and b == float(via_offset(u)[0])
+
+
+def test_the_motion_bound_decides_as_numpys_sum(fig11) -> None:
+    """A close moment's bound test, decided from the bound summed in Python floats where that
+    lies far from the distance, answers as the test against NumPy's bound
+    (:meth:`MovementClear.bound_clearance`): at distances on that bound, a rounding either
+    side of it, a hair either side and anywhere below the cap."""
+    scene, plan = fig11
+    arm = scene.arm
+    clear = MovementClear(CollisionChecker(scene), arm, scene.start, plan.goal, 100)
+    rng = np.random.default_rng(8)
+    answers = set()
+    for _ in range(400):
+        prev = rng.uniform(arm.lower, arm.upper)
+        q = prev + rng.normal(0.0, 10.0 ** rng.uniform(-6.0, -1.5), 9)
+        bound = 0.5 * float(np.abs(q - prev) @ clear.reach)
+        for dist in (
+            bound,
+            float(np.nextafter(bound, 0.0)),
+            float(np.nextafter(bound, 1.0)),
+            bound * (1.0 - 1e-13),
+            bound * (1.0 + 1e-13),
+            float(rng.uniform(0.0, 2.0 * bound)),
+        ):
+            if dist >= clear.max_clearance:
+                continue  # (the check answers there before the bound)
+            got = clear._within_bound(dist, q, prev)
+            assert got == (dist >= clear.bound_clearance(prev, q))
+            answers.add(got)
+    assert answers == {True, False}
 
 
 def test_chain_points_read_after_a_query_are_fresh_kinematics(fig11) -> None:

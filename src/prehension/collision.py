@@ -218,8 +218,9 @@ class CollisionChecker:
         # A posture asked about before answers from memory (the via search asks about the
         # moment that failed again, to push the via away from it, and the movement's moments
         # once more for its smallest distance).
-        # (A float array's own bytes, without the conversion's call: the same bytes.)
-        if type(posture) is np.ndarray and posture.dtype == _FLOAT:
+        # (A float array's own bytes, without the conversion's call: the same bytes; an
+        # array of an equal dtype that is not NumPy's own takes the conversion.)
+        if type(posture) is np.ndarray and posture.dtype is _FLOAT:
             key = posture.tobytes()
         else:
             key = np.asarray(posture, dtype=np.float64).tobytes()

@@ -243,9 +243,12 @@ class Hierarchy:
                     break
             for j in live.tolist():
                 for i in lazy:
-                    values[j, i] = self.constraints[i].evaluate_at(p, j)
+                    # (The value kept as a Python float too: the same test, without
+                    # reading it back from the array.)
+                    value = float(self.constraints[i].evaluate_at(p, j))
+                    values[j, i] = value
                     self.expensive_calls += 1
-                    if values[j, i] != 0.0:
+                    if value != 0.0:
                         break
                 else:
                     key = (*values[j].tolist(), float(ties[j]))

@@ -13,6 +13,8 @@ from __future__ import annotations
 import functools
 from collections.abc import Hashable
 from itertools import accumulate
+from operator import mul as _mul
+from operator import sub as _sub
 
 import numpy as np
 from numpy.typing import NDArray
@@ -102,12 +104,14 @@ class MovementClear(Requirement):
         self.max_clearance = max_clearance
         self.span = self.goal - self.start
         self.reach = arm.distal_reach
+        self._reach: list[float] = np.asarray(self.reach, dtype=np.float64).tolist()
         self._main_part = self.start + self.span * self.main[:, None]  # (g, 9)
         # (Each moment's row of the main part, its via weight and its time, for a moment
         # computed alone: :meth:`_moment_shortfall`.)
         self._main_rows = list(self._main_part)
         self._weights = self.via.tolist()
         self._times = self.u.tolist()
+        self._via_column = self.via[:, None]
         self.ranges = RangeBound(self._main_part, self.via, self.lower, self.upper, self.reach)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
@@ -274,13 +278,18 @@ class MovementClear(Requirement):
                 self.moments_checked += 1
                 return value
         n = 1
+        # (The movement's moments all at once, the first time one past the killer is
+        # computed: a via clear at the moment that failed last is examined at several.)
+        moments = None
         for i in self._order_list:
             if i == killer:
                 continue
             n += 1
             value = known.get(i)
             if value is None:
-                value = known[i] = self._moment_shortfall(via, offset, i)
+                if moments is None:
+                    moments = self._main_part + offset * self._via_column
+                value = known[i] = self._moment_shortfall(via, offset, i, moments)
             if value:
                 self.killer = i
                 self.moments_checked += n
@@ -301,7 +310,11 @@ class MovementClear(Requirement):
         return self.ranges.outside(via - self.start)
 
     def _moment_shortfall(
-        self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
+        self,
+        via: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        i: int,
+        moments: NDArray[np.float64] | None = None,
     ) -> float:
         """0 when moment ``i`` of the movement through ``via`` (``offset``: ``via`` less the
         start) keeps its required clearance, else the shortfall plus 1 mm [m].
@@ -310,15 +323,22 @@ class MovementClear(Requirement):
         same numbers as its row of :meth:`postures`; a clearance of at least the cap
         (:attr:`max_clearance`) meets every requirement the rule can make, so the motion
         since the previous moment is asked about only for a moment closer than that.
+        ``moments``: every moment of the movement (:meth:`postures`), where the caller has
+        them (the same numbers).
         """
-        clearance, weights, rows = self._distance, self._weights, self._main_rows
-        q = rows[i] + offset * weights[i]
+        clearance = self._distance
+        q = self._main_rows[i] + offset * self._weights[i] if moments is None else moments[i]
         dist = clearance(q)
         if dist >= 0.0:
             if dist >= self.max_clearance:  # (min(bound, cap) <= cap <= dist)
                 return 0.0
-            prev = rows[i - 1] + offset * weights[i - 1] if i else self.start
-            if dist >= min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance):
+            if not i:
+                prev = self.start
+            elif moments is None:
+                prev = self._main_rows[i - 1] + offset * self._weights[i - 1]
+            else:
+                prev = moments[i - 1]
+            if self._within_bound(dist, q, prev):
                 return 0.0
             need = self.exact_clearance(prev, q)
             if dist >= need:
@@ -340,6 +360,18 @@ class MovementClear(Requirement):
         else:
             need = 0.0
         return float(need - dist + 0.001)
+
+    def _within_bound(self, dist: float, q: NDArray[np.float64], prev: NDArray[np.float64]) -> bool:
+        """Whether ``dist`` (below the cap) meets :meth:`bound_clearance` from ``prev`` to
+        ``q``: decided from the bound summed in Python floats where that is off ``dist`` by
+        more than any order of summation could move it (nine positive terms: a relative
+        1e-15 at most, against the 1e-12 allowed), else from NumPy's own sum."""
+        est = 0.5 * sum(map(_mul, map(abs, map(_sub, q.tolist(), prev.tolist())), self._reach))
+        if dist > est * (1.0 + 1e-12):
+            return True
+        if dist < est * (1.0 - 1e-12):
+            return False
+        return dist >= min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance)
 
     def check(self, via: NDArray[np.float64]) -> bool:
         """Whether the movement through ``via`` is clear at every moment."""
