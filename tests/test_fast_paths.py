@@ -664,7 +664,8 @@ def test_a_batch_of_vias_is_checked_against_the_ranges_as_each_alone(fig11) -> N
     """``MovementClear.evaluate_at`` checks the joint ranges of its whole batch at once: the
     same value as a fresh check of each via alone, bit for bit, for vias whose movements stay
     within the ranges, pass them or come within rounding of them; a row changed after the
-    batch was seen is checked alone."""
+    batch was seen is checked alone.  (The posture at the moment that failed last, computed
+    for every row of the batch at once, is each row's own: the same values as each alone.)"""
     scene, plan = fig11
     arm = scene.arm
     p = PlannerParams()
@@ -689,7 +690,9 @@ def test_a_batch_of_vias_is_checked_against_the_ranges_as_each_alone(fig11) -> N
         one = fresh()
         one.killer = kept.killer
         value = kept.evaluate_at(vias, i)
-        assert value == one.violation(vias[i].copy()) and kept.killer == one.killer
+        want = one.violation(vias[i].copy())
+        assert np.float64(value).tobytes() == np.float64(want).tobytes()
+        assert kept.killer == one.killer
         outside += one._outside(vias[i]) > 0.0
     assert 10 < outside < len(vias) - 10
 

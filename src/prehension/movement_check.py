@@ -123,7 +123,7 @@ class MovementClear(Requirement):
         self._known: dict[bytes, dict[int, float]] = {}
         # The last batch of candidates asked about: the array, its shape, a copy's bytes,
         # each row's range verdict (sure inside; else its row of the bounds), the bounds and
-        # the rows less the start.
+        # the rows less the start, and by moment every row's posture at that moment.
         self._batch: (
             tuple[
                 NDArray[np.float64],
@@ -133,6 +133,7 @@ class MovementClear(Requirement):
                 NDArray[np.int64],
                 NDArray[np.float64],
                 NDArray[np.float64],
+                dict[int, NDArray[np.float64]],
             ]
             | None
         ) = None
@@ -229,6 +230,7 @@ class MovementClear(Requirement):
         outside: float | None = None,
         key: bytes | None = None,
         offset: NDArray[np.float64] | None = None,
+        killer_moment: tuple[int, NDArray[np.float64]] | None = None,
     ) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
@@ -246,7 +248,9 @@ class MovementClear(Requirement):
         examined for it, and gets the same answer as if it asked about them all again.
         ``outside``: :meth:`_outside`'s value for ``via`` where the caller already knows it
         (:meth:`_batch_ranges`); ``key``: ``via``'s bytes where the caller already has them;
-        ``offset``: ``via`` less the start, likewise (the same numbers).
+        ``offset``: ``via`` less the start, likewise (the same numbers); ``killer_moment``:
+        a moment and the via's posture there, likewise (used where that moment is the one
+        that failed last).
 
         Only the moments examined are computed (:meth:`_moment_shortfall`), each bit for bit
         its row of :meth:`postures`: most failing vias fail at the first moment asked about.
@@ -273,7 +277,10 @@ class MovementClear(Requirement):
         if offset is None:
             offset = via - self.start
         if value is None:
-            value = known[killer] = self._moment_shortfall(via, offset, killer)
+            q = None
+            if killer_moment is not None and killer_moment[0] == killer:
+                q = killer_moment[1]
+            value = known[killer] = self._moment_shortfall(via, offset, killer, q=q)
             if value:
                 self.moments_checked += 1
                 return value
@@ -315,6 +322,7 @@ class MovementClear(Requirement):
         offset: NDArray[np.float64],
         i: int,
         moments: NDArray[np.float64] | None = None,
+        q: NDArray[np.float64] | None = None,
     ) -> float:
         """0 when moment ``i`` of the movement through ``via`` (``offset``: ``via`` less the
         start) keeps its required clearance, else the shortfall plus 1 mm [m].
@@ -324,10 +332,11 @@ class MovementClear(Requirement):
         (:attr:`max_clearance`) meets every requirement the rule can make, so the motion
         since the previous moment is asked about only for a moment closer than that.
         ``moments``: every moment of the movement (:meth:`postures`), where the caller has
-        them (the same numbers).
+        them; ``q``: the posture at moment ``i``, likewise (the same numbers).
         """
         clearance = self._distance
-        q = self._main_rows[i] + offset * self._weights[i] if moments is None else moments[i]
+        if q is None:
+            q = self._main_rows[i] + offset * self._weights[i] if moments is None else moments[i]
         dist = clearance(q)
         if dist >= 0.0:
             if dist >= self.max_clearance:  # (min(bound, cap) <= cap <= dist)
@@ -397,6 +406,7 @@ class MovementClear(Requirement):
                 rows,
                 beyond,
                 offsets,
+                {},
             )
         via = postures[index]
         key = via.tobytes()
@@ -405,13 +415,24 @@ class MovementClear(Requirement):
             return self.violation(via, key=key)  # (a changed row, or only a zero's sign)
         offset = batch[6][index]
         known = self._known.get(key)
+        outside: float | None
         if known is not None and -1 in known:  # (its range verdict known: not asked again)
-            return self.violation(via, None, key, offset)
-        if batch[3][index]:
-            return self.violation(via, 0.0, key, offset)
-        beyond = batch[5][batch[4][index]]
-        outside = self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0
-        return self.violation(via, outside, key, offset)
+            outside, fails = None, known[-1]
+        elif batch[3][index]:
+            outside = fails = 0.0
+        else:
+            beyond = batch[5][batch[4][index]]
+            outside = fails = self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0
+        # The posture at the moment that failed last, where the check will compute it: from
+        # that moment of every row at once, the first time a row of the batch needs it (the
+        # batch's candidates mostly fail there, the moment the same from one to the next).
+        killer = self.killer
+        if fails or (known is not None and killer in known):
+            return self.violation(via, outside, key, offset)
+        at = batch[7].get(killer)
+        if at is None:
+            at = batch[7][killer] = self._main_rows[killer] + batch[6] * self._weights[killer]
+        return self.violation(via, outside, key, offset, (killer, at[index]))
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
