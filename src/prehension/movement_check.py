@@ -13,6 +13,8 @@ from __future__ import annotations
 import functools
 from collections.abc import Hashable
 from itertools import accumulate
+from operator import mul as _mul
+from operator import sub as _sub
 
 import numpy as np
 from numpy.typing import NDArray
@@ -102,12 +104,14 @@ class MovementClear(Requirement):
         self.max_clearance = max_clearance
         self.span = self.goal - self.start
         self.reach = arm.distal_reach
+        self._reach: list[float] = np.asarray(self.reach, dtype=np.float64).tolist()
         self._main_part = self.start + self.span * self.main[:, None]  # (g, 9)
         # (Each moment's row of the main part, its via weight and its time, for a moment
         # computed alone: :meth:`_moment_shortfall`.)
         self._main_rows = list(self._main_part)
         self._weights = self.via.tolist()
         self._times = self.u.tolist()
+        self._via_column = self.via[:, None]
         self.ranges = RangeBound(self._main_part, self.via, self.lower, self.upper, self.reach)
         self.killer = moments - 1
         self.order = _coarse_to_fine(moments)
@@ -119,7 +123,7 @@ class MovementClear(Requirement):
         self._known: dict[bytes, dict[int, float]] = {}
         # The last batch of candidates asked about: the array, its shape, a copy's bytes,
         # each row's range verdict (sure inside; else its row of the bounds), the bounds and
-        # the rows less the start.
+        # the rows less the start, and by moment every row's posture at that moment.
         self._batch: (
             tuple[
                 NDArray[np.float64],
@@ -129,6 +133,7 @@ class MovementClear(Requirement):
                 NDArray[np.int64],
                 NDArray[np.float64],
                 NDArray[np.float64],
+                dict[int, NDArray[np.float64]],
             ]
             | None
         ) = None
@@ -225,6 +230,7 @@ class MovementClear(Requirement):
         outside: float | None = None,
         key: bytes | None = None,
         offset: NDArray[np.float64] | None = None,
+        killer_moment: tuple[int, NDArray[np.float64]] | None = None,
     ) -> float:
         """0 when the movement through ``via`` is clear, else how badly the first failure fails.
 
@@ -242,7 +248,9 @@ class MovementClear(Requirement):
         examined for it, and gets the same answer as if it asked about them all again.
         ``outside``: :meth:`_outside`'s value for ``via`` where the caller already knows it
         (:meth:`_batch_ranges`); ``key``: ``via``'s bytes where the caller already has them;
-        ``offset``: ``via`` less the start, likewise (the same numbers).
+        ``offset``: ``via`` less the start, likewise (the same numbers); ``killer_moment``:
+        a moment and the via's posture there, likewise (used where that moment is the one
+        that failed last).
 
         Only the moments examined are computed (:meth:`_moment_shortfall`), each bit for bit
         its row of :meth:`postures`: most failing vias fail at the first moment asked about.
@@ -269,18 +277,26 @@ class MovementClear(Requirement):
         if offset is None:
             offset = via - self.start
         if value is None:
-            value = known[killer] = self._moment_shortfall(via, offset, killer)
+            q = None
+            if killer_moment is not None and killer_moment[0] == killer:
+                q = killer_moment[1]
+            value = known[killer] = self._moment_shortfall(via, offset, killer, q=q)
             if value:
                 self.moments_checked += 1
                 return value
         n = 1
+        # (The movement's moments all at once, the first time one past the killer is
+        # computed: a via clear at the moment that failed last is examined at several.)
+        moments = None
         for i in self._order_list:
             if i == killer:
                 continue
             n += 1
             value = known.get(i)
             if value is None:
-                value = known[i] = self._moment_shortfall(via, offset, i)
+                if moments is None:
+                    moments = self._main_part + offset * self._via_column
+                value = known[i] = self._moment_shortfall(via, offset, i, moments)
             if value:
                 self.killer = i
                 self.moments_checked += n
@@ -301,7 +317,12 @@ class MovementClear(Requirement):
         return self.ranges.outside(via - self.start)
 
     def _moment_shortfall(
-        self, via: NDArray[np.float64], offset: NDArray[np.float64], i: int
+        self,
+        via: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        i: int,
+        moments: NDArray[np.float64] | None = None,
+        q: NDArray[np.float64] | None = None,
     ) -> float:
         """0 when moment ``i`` of the movement through ``via`` (``offset``: ``via`` less the
         start) keeps its required clearance, else the shortfall plus 1 mm [m].
@@ -310,15 +331,23 @@ class MovementClear(Requirement):
         same numbers as its row of :meth:`postures`; a clearance of at least the cap
         (:attr:`max_clearance`) meets every requirement the rule can make, so the motion
         since the previous moment is asked about only for a moment closer than that.
+        ``moments``: every moment of the movement (:meth:`postures`), where the caller has
+        them; ``q``: the posture at moment ``i``, likewise (the same numbers).
         """
-        clearance, weights, rows = self._distance, self._weights, self._main_rows
-        q = rows[i] + offset * weights[i]
+        clearance = self._distance
+        if q is None:
+            q = self._main_rows[i] + offset * self._weights[i] if moments is None else moments[i]
         dist = clearance(q)
         if dist >= 0.0:
             if dist >= self.max_clearance:  # (min(bound, cap) <= cap <= dist)
                 return 0.0
-            prev = rows[i - 1] + offset * weights[i - 1] if i else self.start
-            if dist >= min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance):
+            if not i:
+                prev = self.start
+            elif moments is None:
+                prev = self._main_rows[i - 1] + offset * self._weights[i - 1]
+            else:
+                prev = moments[i - 1]
+            if self._within_bound(dist, q, prev):
                 return 0.0
             need = self.exact_clearance(prev, q)
             if dist >= need:
@@ -340,6 +369,18 @@ class MovementClear(Requirement):
         else:
             need = 0.0
         return float(need - dist + 0.001)
+
+    def _within_bound(self, dist: float, q: NDArray[np.float64], prev: NDArray[np.float64]) -> bool:
+        """Whether ``dist`` (below the cap) meets :meth:`bound_clearance` from ``prev`` to
+        ``q``: decided from the bound summed in Python floats where that is off ``dist`` by
+        more than any order of summation could move it (nine positive terms: a relative
+        1e-15 at most, against the 1e-12 allowed), else from NumPy's own sum."""
+        est = 0.5 * sum(map(_mul, map(abs, map(_sub, q.tolist(), prev.tolist())), self._reach))
+        if dist > est * (1.0 + 1e-12):
+            return True
+        if dist < est * (1.0 - 1e-12):
+            return False
+        return dist >= min(0.5 * float(np.abs(q - prev) @ self.reach), self.max_clearance)
 
     def check(self, via: NDArray[np.float64]) -> bool:
         """Whether the movement through ``via`` is clear at every moment."""
@@ -365,6 +406,7 @@ class MovementClear(Requirement):
                 rows,
                 beyond,
                 offsets,
+                {},
             )
         via = postures[index]
         key = via.tobytes()
@@ -373,13 +415,24 @@ class MovementClear(Requirement):
             return self.violation(via, key=key)  # (a changed row, or only a zero's sign)
         offset = batch[6][index]
         known = self._known.get(key)
+        outside: float | None
         if known is not None and -1 in known:  # (its range verdict known: not asked again)
-            return self.violation(via, None, key, offset)
-        if batch[3][index]:
-            return self.violation(via, 0.0, key, offset)
-        beyond = batch[5][batch[4][index]]
-        outside = self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0
-        return self.violation(via, outside, key, offset)
+            outside, fails = None, known[-1]
+        elif batch[3][index]:
+            outside = fails = 0.0
+        else:
+            beyond = batch[5][batch[4][index]]
+            outside = fails = self.ranges.carried(beyond) if beyond.max() > 1e-9 else 0.0
+        # The posture at the moment that failed last, where the check will compute it: from
+        # that moment of every row at once, the first time a row of the batch needs it (the
+        # batch's candidates mostly fail there, the moment the same from one to the next).
+        killer = self.killer
+        if fails or (known is not None and killer in known):
+            return self.violation(via, outside, key, offset)
+        at = batch[7].get(killer)
+        if at is None:
+            at = batch[7][killer] = self._main_rows[killer] + batch[6] * self._weights[killer]
+        return self.violation(via, outside, key, offset, (killer, at[index]))
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # the via's own movement (and the moment that failed last: stateful)
