@@ -154,6 +154,7 @@ class CollisionChecker:
         # fields always show the contacts of the last collision pass; read without the
         # property's cost.)
         self._contact = self.data.contact
+        self._hand_contact = self.hand_data.contact
         # The chain's points as slices of MuJoCo's arrays where they are runs of ids (their
         # order does not matter: displacement takes the largest over them).
         self._body_run = _run(prep.arm_bodies)
@@ -166,26 +167,28 @@ class CollisionChecker:
 
     def _collide(self, posture: NDArray[np.float64]) -> mujoco.MjData:
         """:meth:`set_posture`, then MuJoCo's kinematics and collision pass; the scratch data."""
-        self.set_posture(posture)
+        self._held = self._contacts = b""
+        self._qpos[self.qpos_adr] = posture
         d = self.data
-        mujoco.mj_kinematics(self.model, d)
-        mujoco.mj_collision(self.model, d)
+        _kinematics(self.model, d)
+        _collision(self.model, d)
         self.calls += 1
-        self._contacts = b""
         return d
 
     def min_distance(self, posture: NDArray[np.float64], with_object: bool = True) -> float:
         """Smallest distance of the body to anything at ``posture`` [m] (<= margin), with the
         grip clearance taken off the distances of the hand's non-distal parts to the object;
         ``with_object=False`` leaves the object to grasp out (obstacles and the body only)."""
-        d = self._collide(posture)
-        if not d.ncon:
-            return self.margin
+        self._collide(posture)
         # (The few contacts one by one in Python floats: the same differences and the same
-        # least as NumPy's over the strided contact fields, at half the cost.)
-        contact = d.contact
+        # least as NumPy's over the strided contact fields, at half the cost; no contacts,
+        # an empty list.)
+        contact = self._contact
+        near = contact.dist.tolist()
+        if not near:
+            return self.margin
         extra = self._extra_rows
-        pairs = zip(contact.dist.tolist(), contact.geom.tolist())
+        pairs = zip(near, contact.geom.tolist())
         if with_object:
             return min([x - extra[a][b] for x, (a, b) in pairs])
         drop = self._object_rows  # (the collision bits already drop pairs without the body)
@@ -195,18 +198,16 @@ class CollisionChecker:
     def min_distances(self, posture: NDArray[np.float64]) -> tuple[float, float]:
         """:meth:`min_distance`, and the smallest distance of the body to the obstacles alone,
         from one collision pass [m] (each <= margin)."""
-        d = self._collide(posture)
-        if not d.ncon:
+        self._collide(posture)
+        contact = self._contact
+        near = contact.dist.tolist()
+        if not near:
             return self.margin, self.margin
-        contact = d.contact
         extra, obstacle = self._extra_rows, self._obstacle_rows
-        dist, near = [], []
-        for x, (a, b) in zip(contact.dist.tolist(), contact.geom.tolist()):
-            v = x - extra[a][b]
-            dist.append(v)
-            if obstacle[a][b]:
-                near.append(v)
-        return min(dist), min(near) if near else self.margin
+        geom = contact.geom.tolist()
+        dist = [x - extra[a][b] for x, (a, b) in zip(near, geom)]
+        apart = [v for v, (a, b) in zip(dist, geom) if obstacle[a][b]]
+        return min(dist), min(apart) if apart else self.margin
 
     def clearance(self, posture: NDArray[np.float64]) -> float:
         """Smallest signed geometric distance of the body to anything, itself included, at
@@ -358,26 +359,32 @@ class CollisionChecker:
         wherever the arm happens to hold the hand.  Asked on the hand's own model copy
         (:attr:`hand_model`), whose collision bits keep only the hand and the object.
         """
-        d = self.hand_data
+        x, y = object_xy
+        return self.hand_distance(posture, float(x), float(y), float(object_yaw))
+
+    def hand_distance(self, posture: NDArray[np.float64], x: float, y: float, yaw: float) -> float:
+        """:meth:`hand_min_distance` with the object's place as three floats, ``x``, ``y``
+        [m] and ``yaw`` [rad] (the hand's goal search asks this some hundred times a plan)."""
         qpos = self._hand_qpos
         qpos[self.qpos_adr] = posture
         a = self.obj_adr
-        qpos[a : a + 2] = object_xy
-        half = 0.5 * object_yaw
+        qpos[a] = x
+        qpos[a + 1] = y
+        half = 0.5 * yaw
         qpos[a + 3] = math.cos(half)
         qpos[a + 6] = math.sin(half)
-        mujoco.mj_kinematics(self.hand_model, d)
-        mujoco.mj_collision(self.hand_model, d)
+        _kinematics(self.hand_model, self.hand_data)
+        _collision(self.hand_model, self.hand_data)
         self.calls += 1
-        if not d.ncon:
-            return self.margin
         # (The few contacts one by one in Python floats: the same differences and the same
-        # least, without NumPy's per-call cost on the strided contact fields.)
-        contact = d.contact
+        # least, without NumPy's per-call cost on the strided contact fields; no contacts,
+        # an empty list.)
+        contact = self._hand_contact
+        dist = contact.dist.tolist()
+        if not dist:
+            return self.margin
         extra = self._extra_rows
-        return min(
-            [x - extra[g[0]][g[1]] for x, g in zip(contact.dist.tolist(), contact.geom.tolist())]
-        )
+        return min([x - extra[a][b] for x, (a, b) in zip(dist, contact.geom.tolist())])
 
     def path_clear(
         self,

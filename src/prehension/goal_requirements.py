@@ -88,16 +88,20 @@ class HandClear(Requirement):
             xy = xy - np.stack((c * ox - s * oy, s * ox + c * oy), axis=-1)
         return xy, yaw
 
-    def _distance(self, q: NDArray[np.float64], mid: NDArray[np.float64], yaw: float) -> float:
-        miss = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw))
+    def _distance(self, q: NDArray[np.float64], x: float, y: float, yaw: float) -> float:
+        """The miss of the hand ``q`` with the object placed at ``(x, y)`` [m], turned by
+        ``yaw`` [rad] (and the other way round, where that counts too)."""
+        checker = self.checker
+        miss = max(0.0, self.clearance - checker.hand_distance(q, x, y, yaw))
         if miss == 0.0 or not self.either_way:
             return miss
         # The other way: the object turned half a turn about the grasp point.
         if self.offset is not None:
             c, s = np.cos(yaw), np.sin(yaw)
             ox, oy = self.offset
-            mid = mid + 2.0 * np.array([c * ox - s * oy, s * ox + c * oy])
-        turned = max(0.0, self.clearance - self.checker.hand_min_distance(q, mid, yaw + np.pi))
+            x = float(x + 2.0 * (c * ox - s * oy))
+            y = float(y + 2.0 * (s * ox + c * oy))
+        turned = max(0.0, self.clearance - checker.hand_distance(q, x, y, yaw + np.pi))
         return min(miss, turned)
 
     def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
@@ -112,13 +116,18 @@ class HandClear(Requirement):
             batch[2] = self._placements(postures, np.arange(len(postures)))
         if batch[2] is not None:
             mid, yaw = batch[2]
-            return self._distance(postures[index], mid[index], float(yaw[index]))
+            return self._distance(
+                postures[index], mid.item(index, 0), mid.item(index, 1), yaw.item(index)
+            )
         mid, yaw = self._placements(postures, np.array([index]))
-        return self._distance(postures[index], mid[0], float(yaw[0]))
+        return self._distance(postures[index], mid.item(0), mid.item(1), yaw.item(0))
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
-        return np.array([self._distance(q, mid[i], float(yaw[i])) for i, q in enumerate(postures)])
+        distance = self._distance
+        return np.array(
+            [distance(q, x, y, w) for q, (x, y), w in zip(postures, mid.tolist(), yaw.tolist())]
+        )
 
     batch_context = pads_context
 
@@ -258,18 +267,25 @@ class BodyClear(Requirement):
         self.clearance = clearance
         self.with_object = bool(with_object)
         self.obstacle_clearance = obstacle_clearance
+        # Whether the obstacles' own clearance adds nothing (one distance a posture).
+        self._plain = obstacle_clearance <= clearance or not len(checker.scene.obstacle_geoms)
+
+    def miss(self, posture: NDArray[np.float64]) -> float:
+        """The value of one posture, shape (9,) [m]: :meth:`evaluate`'s, bit for bit."""
+        checker = self.checker
+        if self._plain:
+            return max(0.0, self.clearance - checker.min_distance(posture, self.with_object))
+        near, obstacles = checker.min_distances(posture)
+        if not self.with_object:
+            near = checker.min_distance(posture, False)
+        return max(0.0, self.clearance - near, self.obstacle_clearance - obstacles)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
-        w, c, oc = self.with_object, self.clearance, self.obstacle_clearance
-        if oc <= c or not len(self.checker.scene.obstacle_geoms):
-            return np.array([max(0.0, c - self.checker.min_distance(q, w)) for q in postures])
-        out = np.empty(len(postures))
-        for i, q in enumerate(postures):
-            near, obstacles = self.checker.min_distances(q)
-            if not w:
-                near = self.checker.min_distance(q, False)
-            out[i] = max(0.0, c - near, oc - obstacles)
-        return out
+        miss = self.miss
+        return np.array([miss(q) for q in postures]).reshape(len(postures))
+
+    def evaluate_at(self, postures: NDArray[np.float64], index: int) -> float:
+        return self.miss(postures[index])
 
     def batch_context(self, postures: NDArray[np.float64]) -> Hashable:
         return ()  # one MuJoCo query per posture

@@ -222,7 +222,7 @@ class Members:
         """Constraint 4's miss of member ``i`` [m] (0: clear), asked of MuJoCo once."""
         value = self._misses.get(i)
         if value is None:
-            value = self._misses[i] = float(self._clear.evaluate(self.postures[i : i + 1])[0])
+            value = self._misses[i] = self._clear.miss(self.postures[i])
         return value
 
     def cheapest_clear(
