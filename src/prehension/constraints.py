@@ -414,22 +414,36 @@ class Hierarchy:
         less than the next candidate's optimistic key (or no candidate is left), that least
         one is the answer; until then each candidate in order is asked and waits.
         """
-        level = self.constraints[i]
+        evaluate = self.constraints[i].evaluate_at
+        push = heapq.heappush
         waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
-        for r in order:
-            # (The row's key read once as floats, and its new value set in the floats: the
-            # same numbers as reading the row again.)
-            row, tie = opt[r].tolist(), float(tk[r])
-            key = (*row, tie)
-            if waiting[0][0] < key:
-                break
-            if bound is not None and key >= bound:
-                return None
-            j = int(keep[r])
-            values[j, i] = opt[r, i] = level.evaluate_at(p, j)
-            row[i] = float(values[j, i])
-            self.expensive_calls += 1
-            heapq.heappush(waiting, ((*row, tie), r))
+        least = waiting[0][0]
+        # The candidates asked (rows of ``keep``) and their values, written into ``values``
+        # once the walk ends.  (A candidate is asked once: its optimistic row is not read
+        # again, nor is it among the rows that the order has still to sort.)
+        asked: list[int] = []
+        found: list[float] = []
+        try:
+            for r in order:
+                # (The row's key read once as floats, and its new value set in the floats:
+                # the same numbers as reading the row again.)
+                row = opt[r].tolist()
+                row.append(tk.item(r))
+                key = tuple(row)
+                if least < key:
+                    break
+                if bound is not None and key >= bound:
+                    return None
+                value = float(evaluate(p, keep.item(r)))
+                asked.append(r)
+                found.append(value)
+                row[i] = value
+                push(waiting, (tuple(row), r))
+                least = waiting[0][0]
+        finally:
+            self.expensive_calls += len(asked)
+            if asked:
+                values[keep[asked], i] = found
         key, r = waiting[0]
         if bound is not None and key >= bound:
             return None
