@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from prehension.collision import CollisionChecker
 from prehension.constraints import Requirement
 from prehension.model import Arm
-from prehension.pads_memo import batch_pads, pads_context, rows_pads
+from prehension.pads_memo import batch_pads, pads_context, row_pads, rows_pads
 
 #: Lazy hand checks of a batch that place the object for their candidate alone; later ones
 #: use the placements of the whole batch (:meth:`HandClear.evaluate_at`).
@@ -68,6 +68,11 @@ class HandClear(Requirement):
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
         # The batch last asked about, how often, and its placements once computed for all.
         self._batch: list[Any] | None = None
+        # The values of the last batch judged at once and of the lone postures judged since,
+        # by posture and placement (a candidate judged within a batch is judged again alone,
+        # :func:`prehension.refine.other_hands`: where its placement is the same, so is
+        # MuJoCo's answer).
+        self._judged: dict[tuple[bytes, float, float, float], float] = {}
 
     def _placements(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
@@ -119,15 +124,37 @@ class HandClear(Requirement):
             return self._distance(
                 postures[index], mid.item(index, 0), mid.item(index, 1), yaw.item(index)
             )
-        mid, yaw = self._placements(postures, np.array([index]))
-        return self._distance(postures[index], mid.item(0), mid.item(1), yaw.item(0))
+        return self._distance(postures[index], *self._placement(postures, index))
+
+    def _placement(self, postures: NDArray[np.float64], index: int) -> tuple[float, float, float]:
+        """:meth:`_placements` of the one row ``index`` (x, y [m], yaw [rad]), bit for bit,
+        in floats: the same sums and products of the same numbers, the angles by NumPy's
+        own functions."""
+        index_pad, thumb_pad = row_pads(self.arm, postures, index)
+        mid = 0.5 * (index_pad + thumb_pad)
+        line = thumb_pad - index_pad
+        yaw = np.arctan2(line.imag, line.real) - self.axis
+        x, y = mid.real, mid.imag
+        if self.offset is not None:  # the grasp point lies off the object's origin
+            c, s = np.cos(yaw), np.sin(yaw)
+            ox, oy = self.offset
+            x, y = x - (c * ox - s * oy), y - (s * ox + c * oy)
+        return float(x), float(y), float(yaw)
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
-        distance = self._distance
-        return np.array(
-            [distance(q, x, y, w) for q, (x, y), w in zip(postures, mid.tolist(), yaw.tolist())]
-        )
+        if len(postures) > 1:
+            judged = self._judged = {}
+        else:
+            judged = self._judged
+        out = []
+        for q, (x, y), w in zip(postures, mid.tolist(), yaw.tolist()):
+            key = (q.tobytes(), x, y, w)
+            value = judged.get(key)
+            if value is None:
+                value = judged[key] = self._distance(q, x, y, w)
+            out.append(value)
+        return np.array(out)
 
     batch_context = pads_context
 

@@ -138,3 +138,13 @@ def rows_pads(
         memo.index[missing], memo.thumb[missing] = index, thumb
         memo.known[missing] = True
     return memo.index[rows], memo.thumb[rows]
+
+
+def row_pads(arm: Arm, postures: NDArray[np.float64], row: int) -> tuple[complex, complex]:
+    """The pads of ``postures[row]`` as two complex numbers: :func:`rows_pads` of that one
+    row, bit for bit, read from the batch's memo where it holds them."""
+    memo = _MEMOS.rows
+    if memo.postures is postures and memo.arm is arm and memo.known.item(row):
+        return memo.index.item(row), memo.thumb.item(row)
+    index, thumb = rows_pads(arm, postures, np.array([row]))
+    return index.item(0), thumb.item(0)

@@ -64,9 +64,19 @@ def shell_offsets(k: int, n: int, budget: int, rng: np.random.Generator) -> NDAr
         return _enumerated_shell(k, n).copy()
     out = rng.integers(-k, k + 1, size=(budget, n))
     face = rng.integers(0, n, size=budget)
-    sign = np.where(rng.random(budget) < 0.5, -k, k)
+    # (The signs gathered from (k, -k) by whether each draw is below 1/2: the same numbers
+    # as choosing between them elementwise.)
+    sign = _signs(k).take((rng.random(budget) < 0.5).view(np.uint8))
     face += _row_starts(budget, n)  # (row, face) of the C-order rows
     out.reshape(-1)[face] = sign
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _signs(k: int) -> NDArray[np.int64]:
+    """``[k, -k]`` (made once per shell; read-only)."""
+    out = np.array([k, -k], dtype=np.int64)
+    out.flags.writeable = False
     return out
 
 
@@ -236,7 +246,7 @@ def draw_shells(
                     col = offsets[:, d]
                     ok = (col >= lo_list[d]) & (col <= hi_list[d])
                     keep = ok if keep is None else keep & ok
-            offsets = offsets[keep]
+            offsets = np.compress(keep, offsets, axis=0)  # (the rows kept, in order)
         if len(offsets):
             drawn.append(offsets)
             ties.append(rng.random(len(offsets)))
