@@ -410,14 +410,15 @@ class Hierarchy:
         candidate ``r`` (first in ``order``, already taken from it) failed there: the same
         walk, asking the same candidates in the same order.
 
-        A candidate is done once asked, so the first time the waiting heap's least key is
+        A candidate is done once asked, so the first time the least key of those waiting is
         less than the next candidate's optimistic key (or no candidate is left), that least
         one is the answer; until then each candidate in order is asked and waits.
         """
         evaluate = self.constraints[i].evaluate_at
-        push = heapq.heappush
-        waiting: list[tuple[tuple[float, ...], int]] = [((*opt[r].tolist(), float(tk[r])), r)]
-        least = waiting[0][0]
+        # The waiting candidates are only ever added to and their least one read: the least
+        # entry so far (key, then index, as a heap of them orders them) stands for them all.
+        waiting = ((*opt[r].tolist(), float(tk[r])), r)
+        least = waiting[0]
         # The candidates asked (rows of ``keep``) and their values, written into ``values``
         # once the walk ends.  (A candidate is asked once: its optimistic row is not read
         # again, nor is it among the rows that the order has still to sort.)
@@ -438,13 +439,15 @@ class Hierarchy:
                 asked.append(r)
                 found.append(value)
                 row[i] = value
-                push(waiting, (tuple(row), r))
-                least = waiting[0][0]
+                entry = (tuple(row), r)
+                if entry < waiting:
+                    waiting = entry
+                    least = entry[0]
         finally:
             self.expensive_calls += len(asked)
             if asked:
                 values[keep[asked], i] = found
-        key, r = waiting[0]
+        key, r = waiting
         if bound is not None and key >= bound:
             return None
         j = int(keep[r])
