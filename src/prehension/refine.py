@@ -111,6 +111,7 @@ def other_hands(
         return not len(out) or float(np.abs(taken - q[fj]).max(axis=1).min()) >= spacing
 
     digits = refined[:, fj]
+    stored: NDArray[np.float64] | None = None  # (the pool's digits, once a miss is kept)
     # (Which rows an earlier round saw miss surely, every row at once.)
     sure = None if memo is None or not memo.misses else _sure_misses(memo, pool, digits, aperture)
     for at in range(0, len(order), max(1, chunk)):
@@ -130,8 +131,12 @@ def other_hands(
             values = hand.evaluate_all(refined[fresh])
             judged = dict(zip(fresh, _maybe_acceptable_rows(hand, values).tolist()))
             if memo is not None:
-                for i in np.asarray(fresh)[_misses_surely_rows(hand, values)].tolist():
-                    memo.misses[(pool[i, fj].tobytes(), float(aperture))] = refined[i, fj]
+                missed = np.asarray(fresh)[_misses_surely_rows(hand, values)].tolist()
+                if missed:
+                    if stored is None:
+                        stored = pool[:, fj]
+                    for i in missed:
+                        memo.misses[(stored[i].tobytes(), float(aperture))] = digits[i].copy()
         grown = False  # whether a hand was taken since the chunk's rows were spaced
         for n, i in enumerate(rows):
             q = refined[i]
