@@ -68,11 +68,6 @@ class HandClear(Requirement):
         self.offset = None if offset is None else np.asarray(offset, dtype=np.float64)
         # The batch last asked about, how often, and its placements once computed for all.
         self._batch: list[Any] | None = None
-        # The values of the last batch judged at once and of the lone postures judged since,
-        # by posture and placement (a candidate judged within a batch is judged again alone,
-        # :func:`prehension.refine.other_hands`: where its placement is the same, so is
-        # MuJoCo's answer).
-        self._judged: dict[tuple[bytes, float, float, float], float] = {}
 
     def _placements(
         self, postures: NDArray[np.float64], rows: NDArray[np.int64] | None = None
@@ -143,18 +138,10 @@ class HandClear(Requirement):
 
     def evaluate(self, postures: NDArray[np.float64]) -> NDArray[np.float64]:
         mid, yaw = self._placements(postures)
-        if len(postures) > 1:
-            judged = self._judged = {}
-        else:
-            judged = self._judged
-        out = []
-        for q, (x, y), w in zip(postures, mid.tolist(), yaw.tolist()):
-            key = (q.tobytes(), x, y, w)
-            value = judged.get(key)
-            if value is None:
-                value = judged[key] = self._distance(q, x, y, w)
-            out.append(value)
-        return np.array(out)
+        distance = self._distance
+        return np.array(
+            [distance(q, x, y, w) for q, (x, y), w in zip(postures, mid.tolist(), yaw.tolist())]
+        )
 
     batch_context = pads_context
 
