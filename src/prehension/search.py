@@ -23,6 +23,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -246,7 +247,8 @@ def draw_shells(
                     col = offsets[:, d]
                     ok = (col >= lo_list[d]) & (col <= hi_list[d])
                     keep = ok if keep is None else keep & ok
-            offsets = np.compress(keep, offsets, axis=0)  # (the rows kept, in order)
+            # (The rows kept, in order; some dimension is cut, so ``keep`` is set.)
+            offsets = np.compress(cast(NDArray[np.bool_], keep), offsets, axis=0)
         if len(offsets):
             drawn.append(offsets)
             ties.append(rng.random(len(offsets)))
