@@ -73,7 +73,8 @@ class Plain(Constraint):
     def evaluate_at(self, postures: np.ndarray, index: int) -> float:
         if isinstance(self.inner, HandClear):  # the placements of the whole batch
             mid, yaw = self.inner._placements(postures)
-            return self.inner._distance(postures[index], mid[index], float(yaw[index]))
+            x, y = mid[index].tolist()
+            return self.inner._distance(postures[index], x, y, float(yaw[index]))
         return self.inner.evaluate_at(postures, index)
 
     def satisfied(self, values: np.ndarray) -> np.ndarray:
