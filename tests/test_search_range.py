@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from prehension.constraints import Choice, Cost, Hierarchy, Requirement
@@ -62,9 +64,13 @@ class Distance(Cost):
         return np.abs(postures).sum(axis=1)
 
 
-def _search(deadline: int, extend_to: int) -> tuple[bool, int, int]:
+def _diffuse(
+    first: Requirement, deadline: int, bound: float, seed: int, budget: int, **kwargs: Any
+) -> tuple[bool, int, int]:
+    """One diffusion around the origin over the first two joints (steps of 0.1, the joints
+    within +-``bound``); returns (acceptable, shell found, deadline reached)."""
     step = np.full(9, 0.1)
-    h = Hierarchy([FarEnough(5, 0.1), Distance()])
+    h = Hierarchy([first, Distance()])
     start = np.zeros(9)
     vals = h.evaluate_all(start[None, :])[0]
     centre = Choice(0, start, vals, (*vals.tolist(), 0.0), False)
@@ -73,14 +79,18 @@ def _search(deadline: int, extend_to: int) -> tuple[bool, int, int]:
         centre,
         [0, 1],
         step,
-        np.full(9, -10.0),
-        np.full(9, 10.0),
+        np.full(9, -bound),
+        np.full(9, bound),
         deadline,
-        np.random.default_rng(0),
-        1000,
-        extend_to=extend_to,
+        np.random.default_rng(seed),
+        budget,
+        **kwargs,
     )
     return out.choice.acceptable, out.shell, out.deadline
+
+
+def _search(deadline: int, extend_to: int) -> tuple[bool, int, int]:
+    return _diffuse(FarEnough(5, 0.1), deadline, 10.0, 0, 1000, extend_to=extend_to)
 
 
 def test_diffusion_goes_on_past_its_deadline_only_until_acceptable() -> None:
@@ -128,26 +138,10 @@ class AtPocket(Requirement):
 
 
 def _pocket_search(passes: int, extend_to: int = 5, budget: int = 3) -> tuple[bool, int, int]:
-    step = np.full(9, 0.1)
-    h = Hierarchy([AtPocket((3, -2), 0.1), Distance()])
-    start = np.zeros(9)
-    vals = h.evaluate_all(start[None, :])[0]
-    centre = Choice(0, start, vals, (*vals.tolist(), 0.0), False)
-    out = diffuse(
-        h,
-        centre,
-        [0, 1],
-        step,
-        np.full(9, -0.5),  # five steps either way: shell 5 is the last with postures
-        np.full(9, 0.5),
-        1,
-        np.random.default_rng(2),
-        budget,
-        extend_to=extend_to,
-        in_range=True,
-        passes=passes,
+    # Five steps either way: shell 5 is the last with postures.
+    return _diffuse(
+        AtPocket((3, -2), 0.1), 1, 0.5, 2, budget, extend_to=extend_to, in_range=True, passes=passes
     )
-    return out.choice.acceptable, out.shell, out.deadline
 
 
 def test_a_sampled_search_that_reaches_the_last_shell_draws_the_shells_again() -> None:
