@@ -15,7 +15,10 @@ video_fps, raw_render_fps and their ratio, rrtconnect_ms_median (and the median 
 three in a row) with both planners' deepest penetration on the dense re-check, the same for a
 cluttered scene (the object among three obstacles) under clutter_ (clutter_plan_ms_median,
 clutter_via_ms_median, clutter_plan_feasible, clutter_rrtconnect_ms_median, ...; the
-*_to_rrtconnect_ratio keys divide the two in the same run), and with
+*_to_rrtconnect_ratio keys divide the two in the same run; rrtconnect_clear_resolution and
+rrtconnect_clear_ms_median: RRTConnect at the coarsest motion-check resolution whose every
+run passes the dense re-check at 0.0 mm as the posture planner's plans do, with the
+*_to_rrtconnect_clear_ratio keys beside; reference only, the targets are on the former), and with
 --table2 table2_full_s (the 1,800-grasp Table 2 sweep on 2 processes).
 Targets: grasp_plan_ms_median < rrtconnect_ms_median and
 clutter_plan_ms_median < clutter_rrtconnect_ms_median in the same run, goal planning <= 10 ms,
@@ -147,6 +150,45 @@ def grasp_against_rrt(scene, reps: int, prefix: str) -> dict[str, float | int | 
     checker = planner.checker(scene)
     out[prefix + "rrtconnect_deepest_penetration_mm"] = max(
         recheck(checker, r.trajectory, 1000).deepest_penetration * 1000 for r in rrt_plans
+    )
+    out.update(clear_rrt(scene, goal, checker, rrt_plans, prefix, out[prefix + plan_key]))
+    return out
+
+
+#: Motion-check resolutions tried, coarse to fine, for a RRTConnect path as clear as ours.
+CLEAR_RESOLUTIONS = (0.01, 0.005, 0.0025, 0.001, 0.0005)
+
+
+def clear_rrt(scene, goal, checker, rrt_plans, prefix: str, plan_ms: float) -> dict:
+    """RRTConnect at the coarsest motion-check resolution (fraction of the space's extent) at
+    which every one of as many runs as ``rrt_plans`` passes the dense re-check at 0.0 mm, as
+    the posture planner's plans must: the cost of a path as clear as ours.
+
+    Keys (``prefix`` before each): ``rrtconnect_clear_resolution`` (the resolution, or a note
+    that none of :data:`CLEAR_RESOLUTIONS` got there), ``rrtconnect_clear_ms_median`` and
+    ``grasp_plan_to_rrtconnect_clear_ratio`` (``plan_to_...`` with a prefix), the posture
+    planner's whole plan divided by it.  ``rrt_plans`` are the runs at the first resolution.
+    """
+    from prehension.baselines.rrtconnect import RRTConnect
+
+    out: dict[str, float | int | str] = {}
+    ratio_key = (
+        "grasp_plan_to_rrtconnect_clear_ratio" if not prefix else "plan_to_rrtconnect_clear_ratio"
+    )
+    runs = list(rrt_plans)
+    for res in CLEAR_RESOLUTIONS:
+        if res != CLEAR_RESOLUTIONS[0]:
+            rrt = RRTConnect(np.random.default_rng(0), resolution=res)
+            runs = [rrt.plan(scene, goal=goal) for _ in range(len(rrt_plans))]
+        deepest = max(recheck(checker, r.trajectory, 1000).deepest_penetration for r in runs)
+        if all(r.feasible for r in runs) and deepest <= 0.0:
+            ms = statistics.median(r.planning_s * 1000 for r in runs)
+            out[prefix + "rrtconnect_clear_resolution"] = res
+            out[prefix + "rrtconnect_clear_ms_median"] = ms
+            out[prefix + ratio_key] = plan_ms / ms
+            return out
+    out[prefix + "rrtconnect_clear_resolution"] = (
+        f"not reached at {CLEAR_RESOLUTIONS[-1]:g} ({deepest * 1000:.3f} mm)"
     )
     return out
 
