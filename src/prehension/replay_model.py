@@ -21,6 +21,7 @@ import mujoco
 
 from prehension.model import INDEX_PAD_SITE, PAD_BODIES, THUMB_PAD_SITE
 from prehension.replay_contacts import ContactCache
+from prehension.replay_pairs import never_touching, without_pairs
 from prehension.replay_rollout import OpenLoop, available
 from prehension.replay_standin import hand_stand_in, table_plane
 from prehension.scene import Scene
@@ -128,7 +129,7 @@ class ReplayModel:
             return OpenLoop(self.model)
 
 
-_Key = tuple[float, bool, bool, float | None]
+_Key = tuple[float, bool, bool, float | None, bool]
 _MODELS: dict[int, tuple[weakref.ref[Scene], dict[_Key, ReplayModel]]] = {}
 
 
@@ -137,7 +138,12 @@ def _forget(_ref: weakref.ref[Scene], key: int) -> None:
 
 
 def replay_model(
-    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: float | None
+    scene: Scene,
+    timestep: float,
+    sleep: bool,
+    stand_in: bool,
+    plane: float | None,
+    prune: bool = True,
 ) -> ReplayModel:
     """The replay's model of ``scene`` for these settings, made on first use.
 
@@ -150,12 +156,20 @@ def replay_model(
         plane: the transport's length [m], to let the table's top plane stand in for its
             box where the object cannot reach the top face's edges
             (:func:`~prehension.replay_standin.table_plane`); ``None``: the box.
+        prune: leave out the pairs of the trunk and the arm that no posture brings into
+            contact (:mod:`~prehension.replay_pairs`).
     """
     entry = _MODELS.get(id(scene))
     if entry is None or entry[0]() is not scene:
         entry = (weakref.ref(scene, functools.partial(_forget, key=id(scene))), {})
         _MODELS[id(scene)] = entry
-    key = (float(timestep), bool(sleep), bool(stand_in), None if plane is None else float(plane))
+    key = (
+        float(timestep),
+        bool(sleep),
+        bool(stand_in),
+        None if plane is None else float(plane),
+        bool(prune),
+    )
     found = entry[1].get(key)
     if found is None:
         found = _make(scene, *key)
@@ -164,7 +178,7 @@ def replay_model(
 
 
 def _make(
-    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: float | None
+    scene: Scene, timestep: float, sleep: bool, stand_in: bool, plane: float | None, prune: bool
 ) -> ReplayModel:
     m = copy.copy(scene.model)
     m.opt.timestep = timestep
@@ -188,6 +202,9 @@ def _make(
         top = None if plane is None else table_plane(m, d, scene, plane)
         if top is not None:
             recorded_as[top] = int(m.geom("table").id)
+    if prune:
+        # (Last: the pair filter it re-encodes is the one the stand-ins set.)
+        m = without_pairs(m, never_touching(m, scene)) or m
     return ReplayModel(m, target, recorded_as)
 
 

@@ -77,6 +77,10 @@ class ReplayParams:
             the fed-forward targets, :mod:`prehension.replay_rollout`), where that records
             the same samples bit for bit (no contact at any sample, no warning); the
             replay steps it itself otherwise.  False: always step by step from Python.
+        prune_pairs: leave out of the replay's model the pairs of the trunk and an arm geom
+            that no posture within the joint ranges brings into contact, proved with
+            MuJoCo's distance query (:mod:`prehension.replay_pairs`): the same contacts,
+            without a capsule-box test at every step.  False: every pair the scene has.
     """
 
     timestep: float = 0.002
@@ -95,6 +99,7 @@ class ReplayParams:
     capsule_stand_in: bool = True
     table_plane: bool = True
     rollout: bool = True
+    prune_pairs: bool = True
 
     def __post_init__(self) -> None:
         v.in_range("timestep", self.timestep, 1e-4, 5e-3, unit="s")
@@ -108,7 +113,7 @@ class ReplayParams:
         )
         if not isinstance(self.sleep, bool):
             raise InvalidInputError("sleep", f"must be True or False, got {self.sleep!r}")
-        for name in ("capsule_stand_in", "table_plane", "rollout"):
+        for name in ("capsule_stand_in", "table_plane", "rollout", "prune_pairs"):
             if not isinstance(getattr(self, name), bool):
                 raise InvalidInputError(name, f"must be True or False, got {getattr(self, name)!r}")
         if self.feedforward not in FEEDFORWARDS:

@@ -69,7 +69,12 @@ class _Replay:
         # changed) and data of its own, reset here.
         carry = math.hypot(*params.transport_displacement) if params.table_plane else None
         prepared = replay_model(
-            scene, params.timestep, params.sleep, params.capsule_stand_in, carry
+            scene,
+            params.timestep,
+            params.sleep,
+            params.capsule_stand_in,
+            carry,
+            params.prune_pairs,
         )
         self._recorded_as = prepared.recorded_as
         self._prepared = prepared
