@@ -59,8 +59,11 @@ def close(run: _Replay) -> float:
     ]
     speed = p.close_speed
     damp = run._damp
+    # The damping's entries, added to the 2 x 2 product as plain floats (NumPy's bits).
+    (d11, d12), (d21, d22) = damp.tolist()
     grip = run.grip
     jac_site = mujoco.mj_jacSite
+    view, record, mj_step, ss = run._ctrl_view, run.log.record, mujoco.mj_step, run.sample_steps
     while d.time < t_end - 1e-9 and not (touched[0] and touched[1]):
         touch = grip.touching()
         ctrl = run.ctrl.tolist()
@@ -84,7 +87,8 @@ def close(run: _Replay) -> float:
                 x, y = -ux * speed * dt, -uy * speed * dt
             # The damped least-squares step (:func:`limited_step`'s first try), in closed
             # form for the 2 x 2 system.
-            (a11, a12), (a21, a22) = (j @ j.T + damp).tolist()
+            (a11, a12), (a21, a22) = (j @ j.T).tolist()
+            a11, a12, a21, a22 = a11 + d11, a12 + d12, a21 + d21, a22 + d22
             det = a11 * a22 - a12 * a21
             dq = (j.T @ np.array([(a22 * x - a12 * y) / det, (a11 * y - a21 * x) / det])).tolist()
             lim = limits[k]
@@ -99,8 +103,18 @@ def close(run: _Replay) -> float:
                 v = ctrl[i] + q
                 v = low if v < low else v  # np.clip's bits (a NaN stays)
                 ctrl[i] = high if v > high else v
-        run._set_ctrl(np.array(ctrl))
-        run.run_steps(cs)
+        now = np.array(ctrl)
+        if cs == 1:
+            # One physics step a control period (the default rates): run_steps inline.
+            run.ctrl = now
+            view[:] = now
+            if run.step % ss == 0:
+                record(now, CLOSE)
+            mj_step(m, d)
+            run.step += 1
+        else:
+            run._set_ctrl(now)
+            run.run_steps(cs)
     # Squeeze: press each pad along the pad line with the grip force.
     pads = d.site_xpos[list(run.pad_sites), :2]
     line = pads[1] - pads[0]
