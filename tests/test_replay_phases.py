@@ -132,7 +132,7 @@ def test_normal_forces_decode_as_mj_contact_force(case) -> None:
     pyramidal = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
     got = normal_forces(efc, adr, dim, pyramidal)
     assert got.tobytes() == np.array(want).tobytes()
-    # One contact without rows and one frictionless (one row) among the rest: the masked sum.
+    # One contact without rows and one frictionless (one row) among the rest: the padded sum.
     adr2 = adr.copy()
     adr2[0] = -1
     dim2 = dim.copy()

@@ -9,6 +9,7 @@ and sliced to ``d.ncon`` at each read: the same bytes as ``d.contact``'s fields.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import mujoco
@@ -97,7 +98,7 @@ class ContactViews:
     def field(self, rows: NDArray[np.uint8], name: str) -> NDArray[Any]:
         """Field ``name`` of contacts copied as :attr:`rows` bytes, shape (k, ...), a copy."""
         shape, typestr = _FIELDS[name]
-        size = int(np.dtype(typestr).itemsize * int(np.prod(shape, dtype=np.int64)))
+        size = np.dtype(typestr).itemsize * math.prod(shape)
         off = self.offsets[name]
         raw = np.ascontiguousarray(rows[:, off : off + size])
         return raw.view(typestr).reshape((len(rows), *shape))

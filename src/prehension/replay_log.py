@@ -56,9 +56,14 @@ def normal_forces(
         for j in range(top):
             acc += efc_force[adr + j]
     else:
+        # Every contact's rows side by side, each padded with zeros past its own (its index
+        # clipped there): adding +0.0 to a running sum that began at +0.0 keeps its bits (such
+        # a sum is never -0.0), so these are the sums of each contact's own rows, in order.
+        cols = np.arange(top)[:, None]
+        idx = np.minimum(adr[None, :] + cols, len(efc_force) - 1)
+        terms = np.where(cols < rows[None, :], efc_force[idx], 0.0)
         for j in range(top):
-            on = j < rows
-            acc[on] += efc_force[adr[on] + j]
+            acc += terms[j]
     out[has] = acc
     return out
 
