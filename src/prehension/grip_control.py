@@ -222,6 +222,7 @@ class GripController:
         # Three joints a digit: plain floats (the same IEEE products and sums as NumPy's
         # elementwise ones, without an array per operation).
         jac = self._jac
+        nv = m.nv
         f = self.grip_force * self.level
         for k, chain in enumerate(self._chain_lists):
             hit = hits[k]
@@ -236,11 +237,12 @@ class GripController:
                 norm = max(math.sqrt(ux * ux + uy * uy), 1e-9)
                 ux, uy = ux / norm, uy / norm
                 mujoco.mj_jac(m, d, jac, None, point, body)
-            # J^T (f u) with u in the table's plane: the Jacobian's x and y rows.
-            jx, jy = jac[:2].tolist()
+            # J^T (f u) with u in the table's plane: the Jacobian's x and y rows (their
+            # entries read one by one, as the floats a list of them holds).
+            item = jac.item
             fx, fy = f * ux, f * uy
             for c, dof, kp in chain:
-                out[c] = out[c] + (jx[dof] * fx + jy[dof] * fy) / kp
+                out[c] = out[c] + (item(dof) * fx + item(nv + dof) * fy) / kp
         return out
 
     def touching(self) -> list[bool]:
