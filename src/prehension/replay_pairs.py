@@ -45,6 +45,19 @@ MAX_JOINTS = 3
 
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 
+#: Geom types whose shape their type and size give whole (not meshes, height fields, SDFs).
+_PRIMITIVE = frozenset(
+    int(t)
+    for t in (
+        mujoco.mjtGeom.mjGEOM_PLANE,
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+        mujoco.mjtGeom.mjGEOM_BOX,
+    )
+)
+
 #: Proofs already made, by the geometry they depend on (the same arm and trunk in every scene).
 _PROVED: dict[bytes, bool] = {}
 
@@ -73,15 +86,24 @@ def _related(m: mujoco.MjModel, a: int, b: int) -> bool:
     return bool((int(ct[a]) & int(ca[b])) | (int(ct[b]) & int(ca[a])))
 
 
+def _ancestors(m: mujoco.MjModel, body: int) -> list[int]:
+    """``body`` and the bodies above it, the world's body left out."""
+    out = []
+    while body > 0:
+        out.append(body)
+        body = int(m.body_parentid[body])
+    return out
+
+
 def _key(m: mujoco.MjModel, fixed: int, geom: int, joints: list[int]) -> bytes:
-    """The bytes the proof of ``fixed`` and ``geom`` depends on."""
-    bodies = []
-    b = int(m.geom_bodyid[geom])
-    while b > 0:
-        bodies.append(b)
-        b = int(m.body_parentid[b])
+    """The bytes the proof of ``fixed`` and ``geom`` depends on: their shapes and margins,
+    where each sits on its body, the bodies' poses up to the world and the joints' axes,
+    anchors, references and ranges."""
+    moving = _ancestors(m, int(m.geom_bodyid[geom]))
+    bodies = moving + _ancestors(m, int(m.geom_bodyid[fixed]))
+    adr = [int(m.jnt_qposadr[j]) for j in joints]
     parts = [
-        np.array([m.geom_type[g] for g in (fixed, geom)]),
+        np.array([m.geom_type[fixed], m.geom_type[geom], len(moving), len(bodies)]),
         m.geom_size[[fixed, geom]],
         m.geom_pos[[fixed, geom]],
         m.geom_quat[[fixed, geom]],
@@ -91,6 +113,7 @@ def _key(m: mujoco.MjModel, fixed: int, geom: int, joints: list[int]) -> bytes:
         m.jnt_pos[joints],
         m.jnt_axis[joints],
         m.jnt_range[joints],
+        m.qpos0[adr],
         np.array(m.jnt_limited[joints], dtype=np.float64),
         np.array([SLACK, CLEARANCE, BUDGET], dtype=np.float64),
     ]
@@ -160,6 +183,8 @@ def never_touching(m: mujoco.MjModel, scene: Scene) -> list[tuple[int, int]]:
         g
         for g in range(m.ngeom)
         if int(m.body_weldid[m.geom_bodyid[g]]) == 0
+        and int(m.body_mocapid[m.geom_bodyid[g]]) < 0
+        and int(m.geom_type[g]) in _PRIMITIVE
         and g not in obstacles
         and (m.geom_contype[g] or m.geom_conaffinity[g])
     ]
@@ -167,7 +192,7 @@ def never_touching(m: mujoco.MjModel, scene: Scene) -> list[tuple[int, int]]:
     out = []
     for g in sorted(scene.arm_geoms):
         joints = _chain(m, int(m.geom_bodyid[g]))
-        if not joints or len(joints) > MAX_JOINTS:
+        if not joints or len(joints) > MAX_JOINTS or int(m.geom_type[g]) not in _PRIMITIVE:
             continue
         for f in fixed:
             if not _related(m, f, g):
