@@ -1,16 +1,16 @@
 """The replay's collision pairs that can never touch, proved so and left out of its model.
 
 MuJoCo tests every geom pair its collision bits admit and its broad phase passes at every
-step.  The trunk sits beside the shoulder, so the trunk's box and the upper arm's capsule
-pass the broad phase at every step of a replay and go through the capsule-box test (with
-the forearm's, about 6 % of a replay's MuJoCo work), though the shoulder's range keeps them
-centimetres apart.  :func:`never_touching` proves which pairs of a fixed geom (one on the
-world's body that is not an obstacle: the body's own trunk) and an arm geom no posture
-within the joint ranges (widened by :data:`SLACK`) brings within :data:`CLEARANCE` of
-contact, asking MuJoCo's own distance query (``mj_geomDistance``); :func:`without_pairs`
-re-encodes the collision bits of the replay's model copy so that exactly the other pairs
-remain.  A pair that never touches makes no contact, so every step, contact and record is
-the same, bit for bit.
+step.  The trunk sits beside the shoulder on the world's body, which the broad phase pairs
+with every body, so the trunk's box and the upper arm's capsule reach the capsule-box test
+at every step of a replay (with the forearm's, about 4 % of a replay's MuJoCo work), though
+the shoulder's range keeps them centimetres apart.  :func:`never_touching` proves which
+pairs of a fixed geom (one on the world's body that is not an obstacle: the body's own
+trunk) and an arm geom no posture within the joint ranges (widened by :data:`SLACK`) brings
+within :data:`CLEARANCE` of contact, asking MuJoCo's own distance query
+(``mj_geomDistance``); :func:`without_pairs` re-encodes the collision bits of the replay's
+model copy so that exactly the other pairs remain.  A pair that never touches makes no
+contact, so every step, contact and record is the same, bit for bit.
 
 The proof is a branch and bound over the joints between the world and the arm geom's body
 (hinges only): a box of joint angles is cleared where the distance at its centre, less the
