@@ -8,6 +8,7 @@ joints in ``qpos`` by the body tree instead; :attr:`Arm.qpos_adr` maps between t
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -354,7 +355,6 @@ class Arm:
             turns: ``np.exp(1j * posture[:, varying]).T`` where known, (varying joints, n).
         """
         q = np.asarray(posture, dtype=np.float64)
-        o = self._complex_offsets
         flat = q.reshape(-1, 9)
         if not len(flat):
             empty = np.zeros(q.shape[:-1], dtype=np.complex128)
@@ -373,12 +373,7 @@ class Arm:
                 k += 1
             else:
                 e.append(complex(np.exp(1j * flat[0, j])))
-        hand = e[0] * e[1] * e[2]
-        wrist = complex(*self.shoulder_xy) + e[0] * (o["upper"] + e[1] * o["fore"])
-        index = wrist + hand * (o["palm"] + e[4] * (o["i1"] + e[5] * (o["i2"] + e[6] * o["ipad"])))
-        thumb = wrist + hand * (
-            o["thumb0"] + e[3] * (o["t1"] + e[7] * (o["t2"] + e[8] * o["tpad"]))
-        )
+        index, thumb = self.pads_of_turns(e)
         shape = q.shape[:-1]
 
         def batch(point: Any) -> NDArray[np.complex128]:
@@ -387,6 +382,23 @@ class Arm:
             return np.broadcast_to(point, (len(flat),)).reshape(shape)
 
         return batch(index), batch(thumb)
+
+    def pads_of_turns(self, e: Sequence[Any]) -> tuple[Any, Any]:
+        """The two pad points as complex numbers x + iy [m] from each joint's unit turn
+        ``e[j] = exp(i q_j)`` (complex numbers, or arrays of them, :meth:`pads`' nested form).
+
+        :meth:`pads` of one posture is this of ``complex(np.exp(1j * q_j))`` for each joint,
+        as ``np.asarray``; a caller that changes one joint at a time (finite differences)
+        computes only that joint's turn again.
+        """
+        o = self._complex_offsets
+        hand = e[0] * e[1] * e[2]
+        wrist = complex(*self.shoulder_xy) + e[0] * (o["upper"] + e[1] * o["fore"])
+        index = wrist + hand * (o["palm"] + e[4] * (o["i1"] + e[5] * (o["i2"] + e[6] * o["ipad"])))
+        thumb = wrist + hand * (
+            o["thumb0"] + e[3] * (o["t1"] + e[7] * (o["t2"] + e[8] * o["tpad"]))
+        )
+        return index, thumb
 
     def aperture(self, posture: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance between the two pad points [m] for postures of shape (..., 9)."""

@@ -9,6 +9,7 @@ finds it failing (``PlannerParams.via_approach``, ``PlannerParams.via_repelled``
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -40,19 +41,35 @@ def backout_steps(
     """
     arm_j, fing_j = list(ARM_JOINTS), list(FINGER_JOINTS)
     jac = np.empty((3, 3))
-    base = arm.grasp_point(goal)
-    for c, j in enumerate(arm_j):
+    # (:meth:`Arm.pads` of one posture, from each joint's unit turn, computed once at
+    # ``goal`` and once more for the joint each difference turns: the same numbers as
+    # asking it for the grasp point and the aperture at every displaced posture.)
+    goal = np.asarray(goal, dtype=np.float64)
+    turns = [complex(np.exp(1j * x)) for x in goal]
+    pads = arm.pads_of_turns
+
+    def displaced(j: int) -> tuple[complex, complex]:
         dq = goal.copy()
         dq[j] += eps
-        jac[:2, c] = (arm.grasp_point(dq) - base) / eps
+        e = list(turns)
+        e[j] = complex(np.exp(1j * dq[j]))
+        return pads(e)
+
+    def grasp_point(index: complex, thumb: complex) -> NDArray[np.float64]:
+        mid = 0.5 * np.complex128(index + thumb)
+        return np.stack((mid.real, mid.imag), axis=-1)
+
+    index, thumb = pads(turns)
+    base = grasp_point(index, thumb)
+    for c, j in enumerate(arm_j):
+        jac[:2, c] = (grasp_point(*displaced(j)) - base) / eps
         jac[2, c] = 1.0
     w_arm = np.linalg.lstsq(jac, np.array([-heading[0], -heading[1], 0.0]), rcond=None)[0]
     grad = np.empty(len(fing_j))
-    a0 = float(arm.aperture(goal))
+    a0 = float(np.abs(np.complex128(index - thumb)))
     for c, j in enumerate(fing_j):
-        dq = goal.copy()
-        dq[j] += eps
-        grad[c] = (float(arm.aperture(dq)) - a0) / eps
+        i, t = displaced(j)
+        grad[c] = (float(np.abs(np.complex128(i - t))) - a0) / eps
     return w_arm, grad / max(float(grad @ grad), 1e-12)
 
 
@@ -76,19 +93,17 @@ def approach_vias(
     Returns:
         Candidate vias within the joint limits, shape (len(backoffs) * len(openings), 9).
     """
-    arm_j = list(ARM_JOINTS)
-    fing_j = list(FINGER_JOINTS)
-    pts = arm.planar(goal)
-    heading = np.array([np.cos(pts.hand_angle), np.sin(pts.hand_angle)])
+    q = np.asarray(goal, dtype=np.float64)
+    # (The hand's absolute angle as :meth:`Arm.planar` sums it, without the rest of the
+    # chain; the candidates' rows at once: the same elementwise numbers as one by one.)
+    hand = q[..., 0] + q[..., 1] + q[..., 2]
+    heading = np.array([np.cos(hand), np.sin(hand)])
     w_arm, w_f = backout_steps(arm, goal, heading)
-    out = []
-    for b in backoffs:
-        for o in openings:
-            w = np.zeros(9)
-            w[arm_j] = b * w_arm
-            w[fing_j] = o * w_f
-            out.append(arm.clip(start + (goal - start + w) / END_RATIO))
-    return np.array(out)
+    w = np.zeros((len(backoffs) * len(openings), 9))
+    for r, (b, o) in enumerate(itertools.product(backoffs, openings)):
+        w[r, list(ARM_JOINTS)] = b * w_arm
+        w[r, list(FINGER_JOINTS)] = o * w_f
+    return arm.clip(start + (goal - start + w) / END_RATIO)
 
 
 def repelled_via(
