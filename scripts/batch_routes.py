@@ -13,9 +13,11 @@ distance), ``nstep=1``, gravity, actuation, springs, dampers, limits, equality a
 loss off; collisions stay on (MuJoCo skips them with the constraints off).  It prints
 whether the sensor's values equal the checker's clearances bit for bit and whether two
 threads give the same values as one, then microseconds per posture (best of
-``--repeats``) for the loop, ``rollout.rollout`` on one thread, and a persistent
-``rollout.Rollout`` pool with one and with two threads (arguments unchecked), per batch
-size.  Wall times: compare within one run, on a quiet machine.
+``--repeats``) for the loop, ``rollout.rollout`` on one thread, a persistent
+``rollout.Rollout`` pool with one and with two threads (arguments unchecked), and a
+persistent ``mujoco.batch.Batch`` (MuJoCo 4) of the batch's size whose ``forward`` stops
+after the position stage (kinematics, collisions, position sensors: no step), with one and
+with two threads, per batch size.  Wall times: compare within one run, on a quiet machine.
 """
 
 from __future__ import annotations
@@ -172,12 +174,34 @@ def main() -> None:
     _, one = rollout.rollout(sm, datas[0], states(postures), nstep=1)
     _, two = rollout.rollout(sm, datas, states(postures), nstep=1)
     print(f"{args.scene}: {len(postures)} postures the planner asks about")
-    print(f"contact sensor == checker, bit for bit: {bool(np.array_equal(sensed(one), want))}")
-    print(f"two threads == one: {bool(np.array_equal(one, two))}")
+    print(f"rollout's contact sensor == checker, bit for bit: {np.array_equal(sensed(one), want)}")
+    print(f"rollout, two threads == one: {bool(np.array_equal(one, two))}")
+    try:
+        import mujoco.batch as batch
+    except ImportError:  # (MuJoCo before 4)
+        batch = None
+    position = mujoco.mjtStage.mjSTAGE_POS.value
+
+    def batched(qs: np.ndarray, nthread: int) -> Callable[[], np.ndarray]:
+        sims = batch.Batch(sm, len(qs), nthread=nthread, persistent=True)
+        qpos, sensordata = sims.bind("qpos"), sims.bind("sensordata")
+
+        def run() -> np.ndarray:
+            qpos[:] = qs
+            sims.forward(stage=position)
+            return np.where(sensordata[:, 0] > 0, sensordata[:, 1], margin)
+
+        return run
+
+    if batch is not None:
+        for k in (1, 2):
+            same = np.array_equal(batched(postures, k)(), want)
+            print(f"mujoco.batch forward (position stage), {k} thread(s) == checker: {same}")
     pools = {1: rollout.Rollout(nthread=0), 2: rollout.Rollout(nthread=2)}
     ctrl_spec = mujoco.mjtState.mjSTATE_CTRL.value
     rng = np.random.default_rng(0)
-    print(f"{'batch':>6s} {'loop':>8s} {'rollout':>8s} {'pool 1':>8s} {'pool 2':>8s}  us/posture")
+    heads = ("loop", "rollout", "pool 1", "pool 2", "batch 1", "batch 2")
+    print(f"{'batch':>6s} " + " ".join(f"{h:>8s}" for h in heads) + "  us/posture")
 
     def timings(qs: np.ndarray) -> tuple[float, ...]:
         b = len(qs)
@@ -198,6 +222,7 @@ def main() -> None:
             us(lambda: rollout.rollout(sm, datas[0], s, nstep=1)),
             us(pooled(1)),
             us(pooled(2)),
+            *(us(batched(qs, k)) if batch is not None else float("nan") for k in (1, 2)),
         )
 
     for b in args.batches:
