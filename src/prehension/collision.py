@@ -132,6 +132,8 @@ class CollisionChecker:
         self._moved_bits = [
             sum(1 << j for j in np.flatnonzero(col).tolist()) for col in prep.moved.T
         ]
+        # (The joints of each set of those bits asked about, by the bits.)
+        self._moving: dict[int, list[int]] = {}
         self._reach = scene.arm.distal_reach
         self.calls = 0
         # The answers of clearance by their postures' bytes (MuJoCo's answer for a posture
@@ -278,13 +280,23 @@ class CollisionChecker:
             dist = min(near)
             # (Joint by joint in Python floats: the same sums and comparisons as over the
             # arrays of every joint and contact, for less on a few contacts.)
-            bits = self._moved_bits
-            pairs = [(x, bits[a] | bits[b]) for x, (a, b) in zip(near, contact.geom.tolist())]
+            # Each joint's nearest contact among those with a geom that its turn moves
+            # (some contact within a limit, exactly when the nearest is).
+            bits, moving = self._moved_bits, self._moving
+            nearest = [math.inf] * len(reach)
+            for x, (a, b) in zip(near, contact.geom.tolist()):
+                m = bits[a] | bits[b]
+                joints = moving.get(m)
+                if joints is None:
+                    joints = moving[m] = [j for j in range(len(reach)) if m >> j & 1]
+                for j in joints:
+                    if x < nearest[j]:
+                        nearest[j] = x
             margin = self.margin
             asked = []
             for j, r in enumerate(reach):
                 limit = r + dist
-                if limit >= margin or any(x <= limit and m >> j & 1 for x, m in pairs):
+                if limit >= margin or nearest[j] <= limit:
                     asked.append(j)
         else:
             dist = self.margin
