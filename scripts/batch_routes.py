@@ -22,11 +22,10 @@ with two threads, per batch size.  Wall times: compare within one run, on a quie
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import prehension.collision as collision  # noqa: E402
 from benchmark import clutter_scene  # noqa: E402
+from prehension import cli  # noqa: E402
 from prehension.collision import CollisionChecker  # noqa: E402
 from prehension.planner import Planner, PlannerParams  # noqa: E402
 from prehension.scene import Cylinder, compose, compose_spec  # noqa: E402
@@ -125,19 +125,13 @@ def best(f: Callable[[], object], repeats: int) -> float:
     return min(times)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = cli.Parser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", choices=("fig11", "clutter"), default="fig11")
-    ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--batches", type=int, nargs="+", default=[8, 32, 128, 512])
-    ap.add_argument("--repeats", type=int, default=7)
-    args = ap.parse_args()
-    if not 1 <= args.seeds <= 100:
-        ap.error("--seeds must be in [1, 100]")
-    if not 1 <= args.repeats <= 1000:
-        ap.error("--repeats must be in [1, 1000]")
-    if any(not 1 <= b <= 100_000 for b in args.batches):
-        ap.error("--batches must each be in [1, 100000]")
+    ap.add_argument("--seeds", type=cli.integer(1, 100), default=3, help="plans asked")
+    ap.add_argument("--batches", type=cli.integer(1, 100_000), nargs="+", default=[8, 32, 128, 512])
+    ap.add_argument("--repeats", type=cli.integer(1, 1000), default=7, help="best of")
+    args = ap.parse_args(argv)
     scene = scene_named(args.scene)
     checker = CollisionChecker(scene)
     m, d = checker.model, checker.data
@@ -231,7 +225,8 @@ def main() -> None:
     for pool in pools.values():
         pool.close()
     print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores")
+    return cli.EXIT_OK
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(cli.run(main))

@@ -76,6 +76,9 @@ BAD: list[tuple[str, list[str], str]] = [
     ("grasp_grid", ["--json", "{file}/g.json"], "--json"),
     ("policy_success", ["--episodes", "0"], "--episodes"),
     ("policy_success", ["--attempts", "11"], "--attempts"),
+    ("batch_routes", ["--seeds", "0"], "--seeds"),
+    ("batch_routes", ["--batches", "8", "0"], "--batches"),
+    ("batch_routes", ["--scene", "nope"], "--scene"),
 ]
 
 
