@@ -148,6 +148,28 @@ def test_dispatch_keeps_runs_on_a_worker_and_shares_the_last_ones() -> None:
     assert got == ["a0", "b0", "a1", "b1", "c0", "a2", "c1", "c3", "c2", None, None]
 
 
+def test_dispatch_keeps_the_last_jobs_for_the_workers_that_finish_first() -> None:
+    def jobs(name: str, k: int) -> list[tuple[dict[str, Any], int]]:
+        return [({"task_id": f"{name}{i}"}, i) for i in range(k)]
+
+    def ids(job: tuple[dict[str, Any], int] | None) -> str | None:
+        return None if job is None else job[0]["task_id"]
+
+    # Three single jobs on two workers (Table 2's chains): the third is not queued behind
+    # the first on a busy worker, but waits for whichever worker is idle first.
+    d = _Dispatch([jobs("a", 1), jobs("b", 1), jobs("c", 1)], 2)
+    assert [ids(d.next_job(0)), ids(d.next_job(1))] == ["a0", "b0"]
+    assert ids(d.next_job(0, busy=True)) is None
+    assert ids(d.next_job(1, busy=True)) is None
+    assert [ids(d.next_job(1)), ids(d.next_job(0))] == ["c0", None]
+    # While enough jobs are left a busy worker takes one ahead; its own run's always.
+    d = _Dispatch([jobs("a", 2), jobs("b", 1), jobs("c", 1), jobs("e", 1)], 2)
+    assert [ids(d.next_job(0)), ids(d.next_job(0, busy=True))] == ["a0", "a1"]
+    assert [ids(d.next_job(1)), ids(d.next_job(1, busy=True))] == ["b0", "c0"]
+    assert ids(d.next_job(1, busy=True)) is None
+    assert [ids(d.next_job(0)), ids(d.next_job(1))] == ["e0", None]
+
+
 def test_failed_sweep_resumes_with_one_row_per_task(tmp_path: Path) -> None:
     marker = tmp_path / "failed-once"
     tasks = [{**t, "fail_on": "d005", "marker": str(marker)} for t in draw_tasks(12)]

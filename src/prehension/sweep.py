@@ -628,24 +628,41 @@ class _Dispatch:
     """Which job each of ``n`` workers runs next: the rest of its current run of a group
     (:func:`grouped`), else the next run, else (once every run is handed out) the last job
     of the run with the most jobs left on another worker, so that no worker idles while
-    jobs remain."""
+    jobs remain.
+
+    A worker still busy with a job is handed a further one ahead of time (so that it need
+    not wait for the next between two) only from its own run, or while at least ``n`` jobs
+    are left to hand out: the last few jobs wait for the workers that finish first, rather
+    than queue behind a long job (Table 2's three chains of grasps on two workers: the
+    shortest two on one worker while the longest runs on the other, not the longest and
+    the shortest on one).
+    """
 
     def __init__(self, runs: list[list[tuple[dict[str, Any], int]]], n: int) -> None:
         self._runs = iter(runs)
+        self._n = n
+        self._unhanded = sum(len(r) for r in runs)
         self._left: list[collections.deque[tuple[dict[str, Any], int]]] = [
             collections.deque() for _ in range(n)
         ]
 
-    def next_job(self, worker: int) -> tuple[dict[str, Any], int] | None:
-        """The next job of ``worker``, or ``None`` when no job is left."""
+    def next_job(self, worker: int, busy: bool = False) -> tuple[dict[str, Any], int] | None:
+        """The next job of ``worker`` (``busy``: still running one), or ``None`` when no job
+        is left (or none is to be handed to a busy worker yet)."""
         mine = self._left[worker]
         if not mine:
+            if busy and self._unhanded < self._n:
+                return None
             run = next(self._runs, None)
             if run is not None:
                 mine.extend(run)
             else:
                 other = max(self._left, key=len)
-                return other.pop() if other else None
+                if not other:
+                    return None
+                self._unhanded -= 1
+                return other.pop()
+        self._unhanded -= 1
         return mine.popleft()
 
 
@@ -673,7 +690,7 @@ def _run_processes(
                 w = min(range(n), key=load.__getitem__)
                 if load[w] >= 2:
                     return
-                job = dispatch.next_job(w)
+                job = dispatch.next_job(w, busy=load[w] > 0)
                 if job is None:
                     return
                 fut = executors[w].submit(_execute, ref, job[0], job[1], on_error)
