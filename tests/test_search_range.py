@@ -25,6 +25,49 @@ def test_in_range_shell_is_the_shell_cut_to_the_bounds() -> None:
     assert in_range_offsets(5, low, high, 10_000, rng).shape == (0, 3)
 
 
+def _in_range_offsets_in_numpy(
+    k: int, low: np.ndarray, high: np.ndarray, budget: int, rng: np.random.Generator
+) -> np.ndarray:
+    """The box's shell as first written, every step an array operation (the reference)."""
+    lo, hi = np.maximum(low, -k), np.minimum(high, k)
+    n = len(lo)
+    if k == 0 or np.any(hi < lo):
+        return np.zeros((1 if k == 0 else 0, n), dtype=np.int64)
+    faces = np.concatenate((2 * np.flatnonzero(lo == -k), 2 * np.flatnonzero(hi == k) + 1))
+    if faces.size == 0:
+        return np.zeros((0, n), dtype=np.int64)
+    sizes = hi - lo + 1
+    inner = np.maximum(0, np.minimum(hi, k - 1) - np.maximum(lo, 1 - k) + 1)
+    if float(np.prod(sizes.astype(np.float64)) - np.prod(inner.astype(np.float64))) <= budget:
+        axes = [np.arange(a, b + 1) for a, b in zip(lo.tolist(), hi.tolist())]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+        return np.asarray(grid[np.abs(grid).max(axis=1) == k], dtype=np.int64)
+    out = lo + np.floor(rng.random((budget, n)) * sizes).astype(np.int64)
+    face = faces[rng.integers(0, faces.size, size=budget)]
+    out[np.arange(budget), face // 2] = np.where(face % 2 == 1, k, -k)
+    return np.minimum(np.maximum(out, lo), hi)
+
+
+def test_in_range_offsets_are_the_array_versions_bit_for_bit() -> None:
+    # Boxes of the searches' sizes, shells enumerated and sampled, near and past the bounds,
+    # and far shells whose sizes' product exceeds what floats hold exactly: the same offsets
+    # and the generator left in the same state.
+    draw = np.random.default_rng(7)
+    for i in range(400):
+        n = int(draw.choice([3, 6, 9]))
+        k = int(draw.integers(0, 120 if i % 2 else 6))
+        low = draw.integers(-130, 3, n)  # (at times above 0 or above high: an empty box)
+        high = draw.integers(-3, 130, n)
+        budget = int(draw.choice([64, 1024]))
+        seed = int(draw.integers(1 << 30))
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        got = in_range_offsets(k, low, high, budget, a)
+        want = _in_range_offsets_in_numpy(k, low, high, budget, b)
+        assert got.dtype == want.dtype and got.shape == want.shape
+        assert got.tobytes() == want.tobytes()
+        assert a.bit_generator.state == b.bit_generator.state
+
+
 def test_a_far_sampled_shell_keeps_its_budget_within_the_ranges() -> None:
     arm = Arm.load()
     rng = np.random.default_rng(1)

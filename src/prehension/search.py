@@ -112,24 +112,66 @@ def in_range_offsets(
     that keep each joint in its range), shape (m, n): all of them when they are at most
     ``budget``, else ``budget`` draws (each dimension uniform within its bounds, then one
     dimension that can reach the face set to +-k, face and sign uniform among those that can).
+    An enumerated shell may be shared with earlier calls (read-only).
     """
-    lo, hi = np.maximum(low, -k), np.minimum(high, k)
-    n = len(lo)
-    if k == 0 or np.any(hi < lo):
-        return np.zeros((1 if k == 0 else 0, n), dtype=np.int64)
-    faces = np.concatenate((2 * np.flatnonzero(lo == -k), 2 * np.flatnonzero(hi == k) + 1))
-    if faces.size == 0:
+    n = len(low)
+    if k == 0:
+        return np.zeros((1, n), dtype=np.int64)
+    # (The box's bounds, faces and sizes in Python integers: the same numbers as NumPy's
+    # elementwise minimum, maximum and comparisons on these few entries.)
+    lo = [a if a > -k else -k for a in low.tolist()]
+    hi = [b if b < k else k for b in high.tolist()]
+    if any(b < a for a, b in zip(lo, hi)):
         return np.zeros((0, n), dtype=np.int64)
-    sizes = hi - lo + 1
-    inner = np.maximum(0, np.minimum(hi, k - 1) - np.maximum(lo, 1 - k) + 1)
-    if float(np.prod(sizes.astype(np.float64)) - np.prod(inner.astype(np.float64))) <= budget:
-        axes = [np.arange(a, b + 1) for a, b in zip(lo.tolist(), hi.tolist())]
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
-        return np.asarray(grid[np.abs(grid).max(axis=1) == k], dtype=np.int64)
-    out = lo + np.floor(rng.random((budget, n)) * sizes).astype(np.int64)
-    face = faces[rng.integers(0, faces.size, size=budget)]
-    out[np.arange(budget), face // 2] = np.where(face % 2 == 1, k, -k)
-    return np.minimum(np.maximum(out, lo), hi)
+    faces = [2 * d for d, a in enumerate(lo) if a == -k]
+    faces += [2 * d + 1 for d, b in enumerate(hi) if b == k]
+    if not faces:
+        return np.zeros((0, n), dtype=np.int64)
+    sizes = [b - a + 1 for a, b in zip(lo, hi)]
+    inner = [max(0, min(b, k - 1) - max(a, 1 - k) + 1) for a, b in zip(lo, hi)]
+    whole = core = 1
+    for a, b in zip(sizes, inner):
+        whole, core = whole * a, core * b
+    if whole < _EXACT:
+        # (Every partial product an integer below 2**53: the products of the sizes as
+        # floats are exact in any order, and so is their difference.)
+        small = whole - core <= budget
+    else:
+        small = (
+            float(
+                np.prod(np.array(sizes, dtype=np.float64))
+                - np.prod(np.array(inner, dtype=np.float64))
+            )
+            <= budget
+        )
+    if small:
+        return _enumerated_box(k, tuple(lo), tuple(hi))
+    lo_a = np.array(lo, dtype=np.int64)
+    # (Truncation of the non-negative products is their floor.  Each draw is at most
+    # 1 - 2**-53 and each size an integer below 2**53, so a product rounds below its size:
+    # every offset lies within [lo, hi], and clipping to the box changes none.)
+    out = (rng.random((budget, n)) * np.array(sizes, dtype=np.int64)).astype(np.int64)
+    out += lo_a
+    face = np.array(faces, dtype=np.int64)[rng.integers(0, len(faces), size=budget)]
+    # (Each draw's face set in the flat C order of the rows, its sign gathered from the
+    # face's parity: the same numbers as the elementwise choice between -k and k.)
+    out.reshape(-1)[(face >> 1) + _row_starts(budget, n)] = _signs(-k).take(face & 1)
+    return out
+
+
+#: Integers that products of floats hold exactly.
+_EXACT = 2**53
+
+
+@functools.lru_cache(maxsize=256)
+def _enumerated_box(k: int, lo: tuple[int, ...], hi: tuple[int, ...]) -> NDArray[np.int64]:
+    """Every offset of shell ``k`` within the box ``[lo, hi]`` in lexicographic order,
+    shape (m, n) (computed once per shell and box; read-only)."""
+    axes = [np.arange(a, b + 1) for a, b in zip(lo, hi)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
+    out = np.asarray(grid[np.abs(grid).max(axis=1) == k], dtype=np.int64)
+    out.flags.writeable = False
+    return out
 
 
 def shell(
