@@ -29,6 +29,9 @@ _ROWS_ALONE = 8
 #: ... or, in a larger batch (many shells judged at once), one check per this many rows.
 _ROWS_PER_CALL = 256
 
+#: Answers a collision level keeps by their questions (emptied when full).
+_MEMO_SIZE = 8192
+
 
 class HandClear(Requirement):
     """Constraint 1: the hand at its goal neither overlaps itself nor the object.
@@ -46,6 +49,9 @@ class HandClear(Requirement):
         clearance: distance the hand must keep [m] (negative: penetration allowed).
         offset: the grasp point in the object's frame (x, y) [m]; ``None`` is its origin.
         either_way: judge the object placed both ways between the pads, the smaller miss.
+        memo: the misses of earlier checks with the same requirements (``object_axis``,
+            ``clearance``, ``offset``, ``either_way`` and ``checker`` alike), by the hand's
+            posture and the object's placement, used and extended; default one of its own.
     """
 
     name = "hand clear of object and itself"
@@ -59,9 +65,13 @@ class HandClear(Requirement):
         clearance: float = 0.0005,
         offset: NDArray[np.float64] | None = None,
         either_way: bool = False,
+        memo: dict[tuple[bytes, float, float, float], float] | None = None,
     ) -> None:
         self.checker = checker
         self.arm = arm
+        # (MuJoCo's answer for one posture and placement never changes: a later round of
+        # the same plan asks about the same stored hands again.)
+        self.memo: dict[tuple[bytes, float, float, float], float] = {} if memo is None else memo
         self.axis = object_axis
         self.either_way = either_way
         self.clearance = clearance
@@ -91,6 +101,18 @@ class HandClear(Requirement):
     def _distance(self, q: NDArray[np.float64], x: float, y: float, yaw: float) -> float:
         """The miss of the hand ``q`` with the object placed at ``(x, y)`` [m], turned by
         ``yaw`` [rad] (and the other way round, where that counts too)."""
+        key = (q.tobytes(), x, y, yaw)
+        memo = self.memo
+        known = memo.get(key)
+        if known is not None:
+            return known
+        if len(memo) >= _MEMO_SIZE:
+            memo.clear()
+        memo[key] = miss = self._asked(q, x, y, yaw)
+        return miss
+
+    def _asked(self, q: NDArray[np.float64], x: float, y: float, yaw: float) -> float:
+        """:meth:`_distance`, asking MuJoCo."""
         checker = self.checker
         miss = max(0.0, self.clearance - checker.hand_distance(q, x, y, yaw))
         if miss == 0.0 or not self.either_way:
@@ -283,9 +305,27 @@ class BodyClear(Requirement):
         self.obstacle_clearance = obstacle_clearance
         # Whether the obstacles' own clearance adds nothing (one distance a posture).
         self._plain = obstacle_clearance <= clearance or not len(checker.scene.obstacle_geoms)
+        # The values of the postures asked about, by their bytes (MuJoCo's answer for a
+        # posture never changes: a goal search's shells meet some postures again).
+        self._memo: dict[bytes, float] = {}
 
     def miss(self, posture: NDArray[np.float64]) -> float:
         """The value of one posture, shape (9,) [m]: :meth:`evaluate`'s, bit for bit."""
+        if type(posture) is np.ndarray and posture.dtype == np.float64:
+            key = posture.tobytes()
+        else:
+            key = np.asarray(posture, dtype=np.float64).tobytes()
+        memo = self._memo
+        known = memo.get(key)
+        if known is not None:
+            return known
+        if len(memo) >= _MEMO_SIZE:
+            memo.clear()
+        memo[key] = value = self._asked(posture)
+        return value
+
+    def _asked(self, posture: NDArray[np.float64]) -> float:
+        """:meth:`miss`, asking MuJoCo."""
         checker = self.checker
         if self._plain:
             return max(0.0, self.clearance - checker.min_distance(posture, self.with_object))

@@ -346,8 +346,17 @@ class Planner:
         hand re-choice (:meth:`_other_hand`) for each in that order, then for each the hand
         the resting posture's hand would take (constraints 1-3 counted from its digits), the
         first that grasps then first."""
+        # (The hand checks' answers for each way of taking the object, shared by its rounds:
+        # a later round meets the same stored hands again.)
+        options = grasp_options(scene.target)
+        checks: dict[int, dict[tuple[bytes, float, float, float], float]] = {
+            id(gr): {} for gr in options
+        }
         goals = rank_goals(
-            [self._goal(scene, checker, q0, stored, step, gr) for gr in grasp_options(scene.target)]
+            [
+                self._goal(scene, checker, q0, stored, step, gr, checks=checks[id(gr)])
+                for gr in options
+            ]
         )
         if goals[0].ok or not self.params.hand_retries:
             return goals
@@ -365,7 +374,16 @@ class Planner:
             # A start whose digits lead only to hands the arm cannot place (a hand shaped
             # for a box's faces is rare among the stored ones): the hand of a grasp from
             # rest, the arm still counted from the start.
-            again = self._goal(scene, checker, q0, stored, step, g.grasp, hand_from=scene.arm.home)
+            again = self._goal(
+                scene,
+                checker,
+                q0,
+                stored,
+                step,
+                g.grasp,
+                hand_from=scene.arm.home,
+                checks=checks[id(g.grasp)],
+            )
             memo = memos[id(g.grasp)]
             # (A first round that took fewer hands than it asked for took every acceptable
             # stored hand or one within the spacing of it, and none grasped: this round's
@@ -385,10 +403,12 @@ class Planner:
         step: NDArray[np.float64],
         grasp: GraspOption,
         hand_from: NDArray[np.float64] | None = None,
+        checks: dict[tuple[bytes, float, float, float], float] | None = None,
     ) -> _GoalFound:
         """Constraints 1-6 for one way of taking the object: the hand's goal, then the arm's.
         ``hand_from``: the posture whose digits the hand's subproblem counts its travel cost
-        from and retrieves around (default ``q0``'s)."""
+        from and retrieves around (default ``q0``'s).  ``checks``: the hand checks' answers
+        of earlier rounds for ``grasp`` (:class:`HandClear`'s ``memo``)."""
         p = self.params
         arm = scene.arm
         k = np.asarray(p.expense)
@@ -405,6 +425,7 @@ class Planner:
                     p.goal_clearance,
                     grasp.offset,
                     grasp.either_way,
+                    checks,
                 ),
                 ApertureMatch(arm, grasp.width, *p.aperture_margin, p.rank_aperture),
                 TravelCost(FINGER_JOINTS, hand_q0, k, p.instructed_time, "finger travel cost"),
