@@ -81,7 +81,47 @@ def test_the_body_check_of_one_posture_is_the_batchs(
     postures = np.clip(scene.start + rng.normal(0.0, 0.3, (150, 9)), arm.lower, arm.upper)
     want = level.evaluate(postures)
     assert (want > 0.0).sum() > 10 and (want == 0.0).sum() > 10
+    # (A level of its own: the first one's memo holds the batch's answers.)
+    level = BodyClear(checker, 0.0005, with_object, obstacle_clearance)
     got = [level.evaluate_at(postures, i) for i in range(len(postures))]
     assert all(type(v) is float for v in got)
     assert np.array(got).tobytes() == want.tobytes()
     assert [level.miss(q) for q in postures] == got
+
+
+@pytest.mark.parametrize("size", [None, 16])
+def test_the_collision_levels_memos_answer_as_mujoco(scene, monkeypatch, size) -> None:
+    """The body check asked again, and a hand check sharing an earlier one's memo (a later
+    round of the same plan), answer bit for bit as fresh levels do, without asking MuJoCo
+    again; a memo emptied when full (``size``) still answers right."""
+    import prehension.goal_requirements as gr
+
+    if size is not None:
+        monkeypatch.setattr(gr, "_MEMO_SIZE", size)
+    checker = CollisionChecker(scene)
+    arm = scene.arm
+    rng = np.random.default_rng(3)
+    postures = np.clip(scene.start + rng.normal(0.0, 0.3, (60, 9)), arm.lower, arm.upper)
+    body = BodyClear(checker, 0.0005, True, 0.003)
+    want = BodyClear(CollisionChecker(scene), 0.0005, True, 0.003).evaluate(postures)
+    assert (want > 0.0).sum() > 5 and (want == 0.0).sum() > 5
+    assert body.evaluate(postures).tobytes() == want.tobytes()
+    calls = checker.calls
+    again = [body.evaluate_at(postures, i) for i in range(len(postures))]
+    assert np.array(again).tobytes() == want.tobytes()
+    assert checker.calls == calls if size is None else checker.calls > calls
+
+    shells = _hand_shells(scene, 4)
+    fresh = HandClear(CollisionChecker(scene), arm, 0.3, 0.0005, (0.013, -0.021), True)
+    hand_want = fresh.evaluate(shells)
+    assert (hand_want > 0.0).sum() > 5 and (hand_want == 0.0).sum() > 5
+    memo: dict[tuple[bytes, float, float, float], float] = {}
+    first = HandClear(checker, arm, 0.3, 0.0005, (0.013, -0.021), True, memo)
+    assert first.evaluate(shells).tobytes() == hand_want.tobytes()
+    later = HandClear(checker, arm, 0.3, 0.0005, (0.013, -0.021), True, memo)
+    calls = checker.calls
+    assert later.evaluate(shells).tobytes() == hand_want.tobytes()
+    lazy = [later.evaluate_at(shells, i) for i in range(len(shells))]
+    assert lazy == hand_want.tolist()
+    assert checker.calls == calls if size is None else checker.calls > calls
+    assert size is None or len(memo) <= size
