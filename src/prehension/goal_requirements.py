@@ -33,6 +33,15 @@ _ROWS_PER_CALL = 256
 _MEMO_SIZE = 8192
 
 
+def _remember(memo: dict[Any, float], key: Hashable, value: float) -> float:
+    """``value``, stored in ``memo`` under ``key`` (the memo emptied first once it holds
+    :data:`_MEMO_SIZE` answers)."""
+    if len(memo) >= _MEMO_SIZE:
+        memo.clear()
+    memo[key] = value
+    return value
+
+
 class HandClear(Requirement):
     """Constraint 1: the hand at its goal neither overlaps itself nor the object.
 
@@ -106,10 +115,7 @@ class HandClear(Requirement):
         known = memo.get(key)
         if known is not None:
             return known
-        if len(memo) >= _MEMO_SIZE:
-            memo.clear()
-        memo[key] = miss = self._asked(q, x, y, yaw)
-        return miss
+        return _remember(memo, key, self._asked(q, x, y, yaw))
 
     def _asked(self, q: NDArray[np.float64], x: float, y: float, yaw: float) -> float:
         """:meth:`_distance`, asking MuJoCo."""
@@ -319,10 +325,7 @@ class BodyClear(Requirement):
         known = memo.get(key)
         if known is not None:
             return known
-        if len(memo) >= _MEMO_SIZE:
-            memo.clear()
-        memo[key] = value = self._asked(posture)
-        return value
+        return _remember(memo, key, self._asked(posture))
 
     def _asked(self, posture: NDArray[np.float64]) -> float:
         """:meth:`miss`, asking MuJoCo."""
