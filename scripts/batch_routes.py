@@ -4,20 +4,20 @@
     MUJOCO_GL=egl python scripts/batch_routes.py [--scene fig11|clutter] [--seeds 3]
         [--batches 8 32 128 512] [--repeats 7]
 
-Issue 16 asks whether a batch inside MuJoCo beats the checker's loop of ``mj_kinematics`` +
-``mj_collision`` per posture.  The postures are the ones the planner asks about (every
-posture of ``--seeds`` plans on the scene).  The batched route is ``mujoco.rollout`` over a
-copy of the checker's model (the same margins, collision bits and capsule stand-ins) with
-one contact sensor over every contact (``found`` and ``dist``, reduced to the smallest
-distance), ``nstep=1``, gravity, actuation, springs, dampers, limits, equality and friction
-loss off; collisions stay on (MuJoCo skips them with the constraints off).  It prints
-whether the sensor's values equal the checker's clearances bit for bit and whether two
-threads give the same values as one, then microseconds per posture (best of
-``--repeats``) for the loop, ``rollout.rollout`` on one thread, a persistent
+Whether a batch inside MuJoCo, on one thread or two, beats the checker's loop of
+``mj_kinematics`` + ``mj_collision`` per posture. The postures are the ones the planner asks
+about (every posture of ``--seeds`` plans on the scene). The batched route is
+``mujoco.rollout`` over a copy of the checker's model (the same margins, collision bits and
+capsule stand-ins) with one contact sensor over every contact (``found`` and ``dist``,
+reduced to the smallest distance), ``nstep=1``, gravity, actuation, springs, dampers,
+limits, equality and friction loss off; collisions stay on (MuJoCo skips them with the
+constraints off). It prints whether the sensor's values equal the checker's clearances bit
+for bit and whether two threads give the same values as one, then microseconds per posture
+(best of ``--repeats``) for the loop, ``rollout.rollout`` on one thread, a persistent
 ``rollout.Rollout`` pool with one and with two threads (arguments unchecked), and a
 persistent ``mujoco.batch.Batch`` (MuJoCo 4) of the batch's size whose ``forward`` stops
 after the position stage (kinematics, collisions, position sensors: no step), with one and
-with two threads, per batch size.  Wall times: compare within one run, on a quiet machine.
+with two threads, per batch size. Wall times: compare within one run, on a quiet machine.
 """
 
 from __future__ import annotations
