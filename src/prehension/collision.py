@@ -47,6 +47,15 @@ _kinematics, _collision = mujoco.mj_kinematics, mujoco.mj_collision
 _add_reduce = np.add.reduce
 _FLOAT = np.dtype(np.float64)
 
+
+def posture_key(posture: NDArray[np.float64]) -> bytes:
+    """The bytes a posture's answers are remembered by: its float64 values' own bytes (a
+    NumPy float array's without a conversion's call; anything else converted first)."""
+    if type(posture) is np.ndarray and posture.dtype is _FLOAT:
+        return posture.tobytes()
+    return np.asarray(posture, dtype=np.float64).tobytes()
+
+
 #: Most postures whose clearance a checker remembers (then it forgets them all and starts
 #: again): a whole via search asks about fewer.
 _MEMO_SIZE = 8192
@@ -221,12 +230,7 @@ class CollisionChecker:
         # A posture asked about before answers from memory (the via search asks about the
         # moment that failed again, to push the via away from it, and the movement's moments
         # once more for its smallest distance).
-        # (A float array's own bytes, without the conversion's call: the same bytes; an
-        # array of an equal dtype that is not NumPy's own takes the conversion.)
-        if type(posture) is np.ndarray and posture.dtype is _FLOAT:
-            key = posture.tobytes()
-        else:
-            key = np.asarray(posture, dtype=np.float64).tobytes()
+        key = posture_key(posture)
         memo = self._memo
         value = memo.get(key)
         if value is not None:

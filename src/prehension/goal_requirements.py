@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from prehension.collision import CollisionChecker
+from prehension.collision import CollisionChecker, posture_key
 from prehension.constraints import Requirement
 from prehension.model import Arm
 from prehension.pads_memo import batch_pads, pads_context, row_pads, rows_pads
@@ -31,6 +31,10 @@ _ROWS_PER_CALL = 256
 
 #: Answers a collision level keeps by their questions (emptied when full).
 _MEMO_SIZE = 8192
+
+#: The hand checks' misses [m] by the hand's posture bytes and the object's placement
+#: (x [m], y [m], yaw [rad]): :class:`HandClear`'s ``memo``.
+HandChecks = dict[tuple[bytes, float, float, float], float]
 
 
 def _remember(memo: dict[Any, float], key: Hashable, value: float) -> float:
@@ -74,13 +78,13 @@ class HandClear(Requirement):
         clearance: float = 0.0005,
         offset: NDArray[np.float64] | None = None,
         either_way: bool = False,
-        memo: dict[tuple[bytes, float, float, float], float] | None = None,
+        memo: HandChecks | None = None,
     ) -> None:
         self.checker = checker
         self.arm = arm
         # (MuJoCo's answer for one posture and placement never changes: a later round of
         # the same plan asks about the same stored hands again.)
-        self.memo: dict[tuple[bytes, float, float, float], float] = {} if memo is None else memo
+        self.memo: HandChecks = {} if memo is None else memo
         self.axis = object_axis
         self.either_way = either_way
         self.clearance = clearance
@@ -317,10 +321,7 @@ class BodyClear(Requirement):
 
     def miss(self, posture: NDArray[np.float64]) -> float:
         """The value of one posture, shape (9,) [m]: :meth:`evaluate`'s, bit for bit."""
-        if type(posture) is np.ndarray and posture.dtype == np.float64:
-            key = posture.tobytes()
-        else:
-            key = np.asarray(posture, dtype=np.float64).tobytes()
+        key = posture_key(posture)
         memo = self._memo
         known = memo.get(key)
         if known is not None:

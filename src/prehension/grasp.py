@@ -16,6 +16,7 @@ from prehension.goal_requirements import (
     ApertureMatch,
     BodyClear,
     GraspOnTarget,
+    HandChecks,
     HandClear,
     PointAt,
 )
@@ -28,6 +29,7 @@ __all__ = [
     "BodyClear",
     "Constraint",
     "GraspOnTarget",
+    "HandChecks",
     "HandClear",
     "MovementClear",
     "PointAt",

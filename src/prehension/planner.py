@@ -48,6 +48,7 @@ from prehension.grasp import (
     ApertureMatch,
     BodyClear,
     GraspOnTarget,
+    HandChecks,
     HandClear,
     MovementClear,
     TravelCost,
@@ -349,9 +350,7 @@ class Planner:
         # (The hand checks' answers for each way of taking the object, shared by its rounds:
         # a later round meets the same stored hands again.)
         options = grasp_options(scene.target)
-        checks: dict[int, dict[tuple[bytes, float, float, float], float]] = {
-            id(gr): {} for gr in options
-        }
+        checks: dict[int, HandChecks] = {id(gr): {} for gr in options}
         goals = rank_goals(
             [
                 self._goal(scene, checker, q0, stored, step, gr, checks=checks[id(gr)])
@@ -403,7 +402,7 @@ class Planner:
         step: NDArray[np.float64],
         grasp: GraspOption,
         hand_from: NDArray[np.float64] | None = None,
-        checks: dict[tuple[bytes, float, float, float], float] | None = None,
+        checks: HandChecks | None = None,
     ) -> _GoalFound:
         """Constraints 1-6 for one way of taking the object: the hand's goal, then the arm's.
         ``hand_from``: the posture whose digits the hand's subproblem counts its travel cost

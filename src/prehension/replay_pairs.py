@@ -124,7 +124,7 @@ def _proved_apart(
     m: mujoco.MjModel, d: mujoco.MjData, fixed: int, geom: int, joints: list[int]
 ) -> bool:
     """Whether no posture of ``joints`` within their ranges widened by :data:`SLACK` brings
-    ``geom`` within its contact margin plus :data:`CLEARANCE` of the world-fixed ``fixed``
+    ``geom`` within the pair's contact margin plus :data:`CLEARANCE` of the world-fixed ``fixed``
     (``d``: scratch data, its other joints anywhere)."""
     adr = [int(m.jnt_qposadr[j]) for j in joints]
     lo = []
@@ -136,7 +136,9 @@ def _proved_apart(
         else:
             lo.append(-math.pi)
             hi.append(math.pi)
-    need = max(float(m.geom_margin[fixed]), float(m.geom_margin[geom])) + CLEARANCE
+    # MuJoCo 4 reports a pair within the sum of its geoms' margins, MuJoCo 3 within the
+    # larger one: the sum bounds both.
+    need = float(m.geom_margin[fixed]) + float(m.geom_margin[geom]) + CLEARANCE
     # Each joint's lever: the chain's link lengths from its anchor to the geom's centre plus
     # the geom's bounding radius, a bound of any of its points' distance from the axis (the
     # lengths between consecutive anchors are fixed by the rigid bodies between them).
