@@ -16,7 +16,6 @@ from prehension.goal_requirements import (
     ApertureMatch,
     BodyClear,
     GraspOnTarget,
-    HandChecks,
     HandClear,
     PointAt,
 )
@@ -29,7 +28,6 @@ __all__ = [
     "BodyClear",
     "Constraint",
     "GraspOnTarget",
-    "HandChecks",
     "HandClear",
     "MovementClear",
     "PointAt",

@@ -44,11 +44,11 @@ from prehension.cascade import CascadeTrajectory, Segment, plan_cascade
 from prehension.collision import Clearance, CollisionChecker, recheck
 from prehension.constraints import Choice, Hierarchy
 from prehension.costs import common_time, displacement_deg, travel_cost
+from prehension.goal_requirements import HandChecks
 from prehension.grasp import (
     ApertureMatch,
     BodyClear,
     GraspOnTarget,
-    HandChecks,
     HandClear,
     MovementClear,
     TravelCost,
